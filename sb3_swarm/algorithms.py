@@ -1,0 +1,5 @@
+"""Registry of this project's algorithms, by the name their zips carry."""
+
+from __future__ import annotations
+
+PROJECT_ALGORITHMS: dict[str, type] = {}

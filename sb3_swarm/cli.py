@@ -1,0 +1,78 @@
+"""The ``sb3-swarm`` command line (DESIGN §7)."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Callable, Sequence
+
+import yaml
+
+from sb3_swarm.envs.config import ConfigError, make_config
+
+
+class CommandError(Exception):
+    """A failure to report as one line on stderr."""
+
+
+def _parse_env_kwargs(items: Sequence[str] | None) -> dict:
+    kwargs = {}
+    for item in items or []:
+        key, sep, value = item.partition(":")
+        if not sep:
+            raise CommandError(f"--env-kwargs expects key:value, got {item!r}")
+        kwargs[key] = yaml.safe_load(value)
+    return kwargs
+
+
+def cmd_evaluate(args: argparse.Namespace) -> None:
+    from sb3_swarm.evaluation import evaluate_methods, markdown_table, write_results
+
+    config = make_config(preset=args.env, **_parse_env_kwargs(args.env_kwargs))
+    if args.scenarios < 1:
+        raise CommandError(f"--scenarios must be >= 1, got {args.scenarios}")
+    rows, summary = evaluate_methods(args.methods, config, n_scenarios=args.scenarios,
+                                     first_seed=args.first_seed, progress=args.progress)
+    title = (f"{args.env}: {args.scenarios} scenarios from seed {args.first_seed}")
+    table = markdown_table(summary)
+    print(f"{title}\n\n{table}")
+    if args.out:
+        write_results(args.out, rows, summary, title)
+        print(f"wrote {args.out}/scenarios.csv, summary.csv, summary.md")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="sb3-swarm", description=__doc__)
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    evaluate = sub.add_parser("evaluate", help="evaluate methods on held-out scenarios")
+    evaluate.add_argument("--env", default="N60-M10", help="preset, e.g. N60-M10")
+    evaluate.add_argument("--env-kwargs", nargs="*", help="SwarmConfig overrides, key:value")
+    evaluate.add_argument("--methods", nargs="+", default=["random", "greedy", "greedy_utility",
+                                                             "oracle"])
+    evaluate.add_argument("--scenarios", type=int, default=100)
+    evaluate.add_argument("--first-seed", type=int, default=100_000)
+    evaluate.add_argument("--out", default=None, help="folder for scenarios.csv / summary.csv")
+    evaluate.add_argument("--progress", action="store_true", help="show a progress bar")
+    evaluate.set_defaults(func=cmd_evaluate)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command line; every failure is one line on stderr and exit status 2."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    func: Callable[[argparse.Namespace], None] = args.func
+    try:
+        func(args)
+    except KeyboardInterrupt:
+        print("sb3-swarm: interrupted", file=sys.stderr)
+        return 130
+    except (CommandError, ConfigError, ValueError, FileNotFoundError, OSError) as error:
+        print(f"sb3-swarm {args.command}: error: {error}", file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,1 @@
+"""Pieces shared by the algorithms, the evaluation and the command line."""

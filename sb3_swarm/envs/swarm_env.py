@@ -1,0 +1,212 @@
+"""The PettingZoo ParallelEnv over :class:`SwarmWorld` (DESIGN §3)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium
+import numpy as np
+from gymnasium.utils import EzPickle
+from pettingzoo import ParallelEnv
+from pettingzoo.utils import parallel_to_aec, wrappers
+
+from sb3_swarm.envs.config import SwarmConfig, make_config
+from sb3_swarm.envs.render import render_frame
+from sb3_swarm.envs.world import (
+    OBS_LAYOUT_VERSION,
+    SwarmWorld,
+    WorldSnapshot,
+    observation_layout,
+)
+
+INFO_LEVELS = ("full", "lean")
+
+
+class SwarmTaskAllocationEnv(ParallelEnv, EzPickle):
+    """Robot-swarm dynamic task allocation as a PettingZoo ParallelEnv.
+
+    Parameters
+    ----------
+    config
+        A :class:`SwarmConfig`; or give ``preset`` and/or its fields as keywords.
+    preset
+        ``"N60-M10"`` or any ``"N<robots>-M<tasks>"``.
+    render_mode
+        ``"rgb_array"`` or ``None``.
+    info_level
+        ``"full"``: every per-robot info of DESIGN §7; ``"lean"``: only the episode summary.
+    **fields
+        SwarmConfig fields (``n_robots``, ``n_tasks``, ``max_cycles``, ...).
+    """
+
+    metadata = {"render_modes": ["rgb_array"], "name": "swarm_task_allocation_v0",
+                "is_parallelizable": True, "render_fps": 10}
+
+    def __init__(self, config: SwarmConfig | None = None, preset: str | None = None,
+                 render_mode: str | None = None, info_level: str = "full", **fields: Any) -> None:
+        EzPickle.__init__(self, config=config, preset=preset, render_mode=render_mode,
+                          info_level=info_level, **fields)
+        if config is None:
+            config = make_config(preset=preset, **fields)
+        elif preset is not None or fields:
+            raise ValueError("give either config or preset/fields, not both")
+        if render_mode not in (None, "rgb_array"):
+            raise ValueError(f"render_mode={render_mode!r}: supported are None and 'rgb_array'")
+        if info_level not in INFO_LEVELS:
+            raise ValueError(f"info_level={info_level!r}: must be one of {INFO_LEVELS}")
+        self.render_mode = render_mode
+        self.info_level = info_level
+        self.possible_agents = [f"robot_{i}" for i in range(config.n_robots)]
+        self.agents: list[str] = []
+        self._set_config(config)
+        self._scenario_rng: np.random.Generator | None = None
+        self.scenario_seed: int | None = None
+
+    def _set_config(self, config: SwarmConfig) -> None:
+        self.config = config
+        self.world = SwarmWorld(config)
+        t = config.max_tasks
+        self._obs_space = gymnasium.spaces.Box(-2.0, 2.0, (self.world.obs_size,), np.float32)
+        if config.action_type == "discrete":
+            self._act_space: gymnasium.Space = gymnasium.spaces.Discrete(t)
+        else:
+            self._act_space = gymnasium.spaces.Box(-1.0, 1.0, (t,), np.float32)
+        n = config.n_robots
+        state_size = n * (3 + t + 1) + t * 6 + n * t
+        self.state_space = gymnasium.spaces.Box(-2.0, 2.0, (state_size,), np.float32)
+        self.observation_layout = observation_layout(config)
+        self.observation_layout_version = OBS_LAYOUT_VERSION
+
+    @property
+    def max_cycles(self) -> int:
+        return self.config.max_cycles
+
+    @max_cycles.setter
+    def max_cycles(self, value: int) -> None:
+        self._set_config(self.config.replace(max_cycles=value))
+        self.agents = []
+
+    def observation_space(self, agent: str) -> gymnasium.spaces.Box:
+        return self._obs_space
+
+    def action_space(self, agent: str) -> gymnasium.Space:
+        return self._act_space
+
+    # ------------------------------------------------------------------ episode
+    def reset(self, seed: int | None = None, options: dict | None = None):
+        """Start a scenario; ``seed`` fixes it, later unseeded resets continue its stream."""
+        if seed is not None or self._scenario_rng is None:
+            self._scenario_rng = np.random.default_rng(np.random.SeedSequence(seed))
+        self.scenario_seed = int(self._scenario_rng.integers(2**63 - 1))
+        self.world.reset(self.scenario_seed)
+        self.agents = self.possible_agents[:]
+        obs = self.world.observe()
+        observations = dict(zip(self.agents, obs.copy()))
+        return observations, self._infos(final=False)
+
+    def step(self, actions: dict[str, Any]):
+        if not self.agents:
+            raise RuntimeError("the episode is over: call reset() first")
+        missing = [agent for agent in self.possible_agents if agent not in actions]
+        if missing:
+            raise ValueError(f"actions missing for {len(missing)} robot(s), e.g. {missing[0]}")
+        try:
+            joint = np.asarray([actions[agent] for agent in self.possible_agents])
+        except ValueError as error:
+            raise ValueError(f"actions have inconsistent shapes: {error}") from None
+        if self.config.action_type == "discrete" and joint.ndim == 2 and joint.shape[1] == 1:
+            joint = joint[:, 0]
+        world = self.world
+        rewards = world.step(world.choices_from_actions(joint))
+        done = world.done
+        terminated, truncated = world.all_bound, world.truncated
+        obs = world.observe().copy()
+        agents = self.agents
+        observations = dict(zip(agents, obs))
+        reward_dict = dict(zip(agents, rewards.tolist()))
+        terminations = dict.fromkeys(agents, terminated)
+        truncations = dict.fromkeys(agents, truncated)
+        infos = self._infos(final=done)
+        if done:
+            self.agents = []
+        return observations, reward_dict, terminations, truncations, infos
+
+    def _infos(self, final: bool) -> dict[str, dict]:
+        world = self.world
+        if self.info_level == "full":
+            neighbors, distances = world.neighbors()
+            mask = world.valid_tasks()
+            terms = world.reward_terms
+            pos, target, bound = world.robot_pos, world.robot_target.tolist(), world.robot_bound.tolist()
+            travel, congestion, task = (terms[k].tolist() for k in ("travel", "congestion", "task"))
+            infos = {
+                agent: {"position": pos[i].copy(), "target": target[i], "bound": bound[i],
+                        "neighbors": neighbors[i].copy(), "neighbor_distances": distances[i].copy(),
+                        "action_mask": mask.copy(),
+                        "reward_terms": {"travel": travel[i], "congestion": congestion[i],
+                                         "task": task[i]}}
+                for i, agent in enumerate(self.possible_agents)}
+        else:
+            infos = {agent: {} for agent in self.possible_agents}
+        if final:
+            utility = world.utility()
+            summary = {"total_utility": float(utility.sum()), "length": world.step_count,
+                       "bound_rate": float(world.robot_bound.mean()),
+                       "truncated": world.truncated}
+            for i, agent in enumerate(self.possible_agents):
+                infos[agent]["swarm_episode"] = {
+                    "utility": float(utility[i]), "bind_step": int(world.robot_bind_step[i]),
+                    "paid": bool(world.paid[i]), **summary}
+        return infos
+
+    def truncated_by_time(self) -> bool:
+        """Whether the episode that just ended hit ``max_cycles`` with robots still free."""
+        return self.world.truncated
+
+    # ------------------------------------------------------------------ views
+    def snapshot(self) -> WorldSnapshot:
+        """A read-only copy of the world (DESIGN §7)."""
+        return self.world.snapshot()
+
+    def state(self) -> np.ndarray:
+        """Global state: every robot and task, normalised like observations."""
+        world, cfg = self.world, self.config
+        n, m, t, size = cfg.n_robots, cfg.n_tasks, cfg.max_tasks, cfg.field_size
+        robots = np.zeros((n, 3 + t + 1), dtype=np.float32)
+        robots[:, 0:2] = world.robot_pos / size
+        robots[:, 2] = world.robot_bound
+        robots[np.arange(n), 3 + np.where(world.robot_target >= 0, world.robot_target, t)] = 1.0
+        tasks = np.zeros((t, 6), dtype=np.float32)
+        tasks[:m, 0:2] = world.task_pos / size
+        heading = world.task_heading
+        tasks[:m, 2] = np.cos(heading) * world.task_speed / 5.0
+        tasks[:m, 3] = np.sin(heading) * world.task_speed / 5.0
+        tasks[:m, 4] = world.task_bound / world.capacity
+        tasks[:m, 5] = 1.0
+        rewards = np.zeros((n, t), dtype=np.float32)
+        rewards[:, :m] = world.reward
+        return np.concatenate([robots.ravel(), tasks.ravel(), rewards.ravel()])
+
+    def render(self) -> np.ndarray | None:
+        if self.render_mode is None:
+            gymnasium.logger.warn("render() called without render_mode='rgb_array'")
+            return None
+        return render_frame(self.world.snapshot(), self.config.field_size, self.config.d_bind)
+
+    def close(self) -> None:
+        pass
+
+
+def parallel_env(**kwargs: Any) -> SwarmTaskAllocationEnv:
+    """The ParallelEnv; keywords are SwarmConfig fields, ``preset``, ``render_mode``, ``info_level``."""
+    return SwarmTaskAllocationEnv(**kwargs)
+
+
+def raw_env(**kwargs: Any):
+    """The AEC form of the env, through PettingZoo's conversion."""
+    return parallel_to_aec(parallel_env(**kwargs))
+
+
+def env(**kwargs: Any):
+    """The AEC env with PettingZoo's order-enforcing wrapper."""
+    return wrappers.OrderEnforcingWrapper(raw_env(**kwargs))

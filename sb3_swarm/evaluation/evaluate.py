@@ -1,0 +1,129 @@
+"""The paper's evaluation (DESIGN §6): NATU, NATC, DR over held-out scenarios."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from sb3_swarm.envs.config import SwarmConfig
+from sb3_swarm.envs.world import SwarmWorld
+from sb3_swarm.evaluation.methods import resolve_method
+from sb3_swarm.heuristics import SwarmPolicy, utility_bound
+
+HELD_OUT_FIRST_SEED = 100_000
+VALIDATION_FIRST_SEED = 90_000
+SCENARIO_COLUMNS = ("scenario", "seed", "method", "utility", "natu", "natc", "bound_rate",
+                    "overfull_bindings")
+SUMMARY_COLUMNS = ("method", "n_robots", "n_tasks", "scenarios", "utility_mean", "natu_mean",
+                   "natu_std", "natc_mean", "natc_std", "bound_rate_mean", "overfull_mean", "dr",
+                   "dr_vs_greedy")
+
+
+def run_episode(policy: SwarmPolicy, world: SwarmWorld, seed: int) -> dict[str, float]:
+    """Run one scenario to its end; return utility, NATC, binding rate and overfull bindings."""
+    world.reset(seed)
+    policy.reset(seed)
+    while not world.done:
+        obs = world.observe() if policy.needs_obs else None
+        world.step(policy.act(world, obs))
+    cycles = world.config.max_cycles
+    bind_step = np.where(world.robot_bind_step >= 0, world.robot_bind_step, cycles)
+    return {
+        "utility": float(world.utility().sum()),
+        "natc": float(bind_step.mean() / cycles),
+        "bound_rate": float(world.robot_bound.mean()),
+        "overfull_bindings": int((world.robot_bound & ~world.paid).sum()),
+    }
+
+
+def scenario_bounds(config: SwarmConfig, seeds: list[int]) -> np.ndarray:
+    """U* of each scenario seed."""
+    world = SwarmWorld(config)
+    bounds = []
+    for seed in seeds:
+        world.reset(seed)
+        bounds.append(utility_bound(world))
+    return np.asarray(bounds)
+
+
+def evaluate_methods(methods: list, config: SwarmConfig, n_scenarios: int = 100,
+                     first_seed: int = HELD_OUT_FIRST_SEED, progress: bool = False,
+                     ) -> tuple[list[dict], list[dict]]:
+    """Evaluate methods on the same scenarios; return ``(scenario_rows, summary_rows)``.
+
+    Parameters
+    ----------
+    methods
+        Method names (``random``, ``greedy``, ``greedy_utility``, ``oracle``, a model zip,
+        ``algo:path.zip``, each optionally ``+pi``) or ``(name, SwarmPolicy)`` pairs.
+        ``greedy`` is always run as the baseline of ``dr_vs_greedy``.
+    config
+        The scale to evaluate at; models run with their own observation fields.
+    n_scenarios, first_seed
+        Scenario seeds ``first_seed ... first_seed + n_scenarios - 1``.
+    """
+    if not isinstance(n_scenarios, (int, np.integer)) or n_scenarios < 1:
+        raise ValueError(f"n_scenarios={n_scenarios!r}: must be an integer >= 1")
+    if not methods:
+        raise ValueError("no methods to evaluate")
+    resolved = []
+    for method in methods:
+        name, policy = method if isinstance(method, tuple) else (method, None)
+        if policy is None:
+            policy, run_config = resolve_method(name, config)
+        else:
+            run_config = config
+        resolved.append((name, policy, SwarmWorld(run_config)))
+    names = [name for name, _, _ in resolved]
+    if len(set(names)) != len(names):
+        raise ValueError(f"methods given twice: {names}")
+    if "greedy" not in names:
+        policy, run_config = resolve_method("greedy", config)
+        resolved.append(("greedy", policy, SwarmWorld(run_config)))
+    seeds = [int(first_seed) + k for k in range(int(n_scenarios))]
+    bounds = scenario_bounds(config, seeds)
+    rows = []
+    iterator = enumerate(seeds)
+    if progress:
+        from tqdm import tqdm
+
+        iterator = tqdm(iterator, total=len(seeds), desc="scenarios")
+    for k, seed in iterator:
+        for name, policy, world in resolved:
+            result = run_episode(policy, world, seed)
+            natu = result["utility"] / bounds[k] if bounds[k] > 0 else float("nan")
+            rows.append({"scenario": k, "seed": seed, "method": name, "utility": result["utility"],
+                         "natu": natu, "natc": result["natc"], "bound_rate": result["bound_rate"],
+                         "overfull_bindings": result["overfull_bindings"]})
+    shown = names if "greedy" in names else names + ["greedy"]
+    return rows, summarize(rows, shown, config)
+
+
+def summarize(rows: list[dict], methods: list[str], config: SwarmConfig) -> list[dict]:
+    """One summary row per method, with DR (best of all but the oracle) and DR vs greedy."""
+    n_scen = 1 + max(row["scenario"] for row in rows)
+    utility = {m: np.full(n_scen, np.nan) for m in methods}
+    for row in rows:
+        utility[row["method"]][row["scenario"]] = row["utility"]
+    contestants = [m for m in methods if m != "oracle"]
+    table = np.stack([utility[m] for m in contestants])  # (methods, scenarios)
+    best = table == table.max(axis=0, keepdims=True)
+    dr_share = (best / best.sum(axis=0, keepdims=True)).mean(axis=1)
+    summary = []
+    for m in methods:
+        mine = [row for row in rows if row["method"] == m]
+        natu = np.array([row["natu"] for row in mine])
+        natc = np.array([row["natc"] for row in mine])
+        wins = np.where(utility[m] > utility["greedy"], 1.0,
+                        np.where(utility[m] == utility["greedy"], 0.5, 0.0))
+        summary.append({
+            "method": m, "n_robots": config.n_robots, "n_tasks": config.n_tasks,
+            "scenarios": len(mine),
+            "utility_mean": float(np.mean([row["utility"] for row in mine])),
+            "natu_mean": float(np.nanmean(natu)), "natu_std": float(np.nanstd(natu)),
+            "natc_mean": float(natc.mean()), "natc_std": float(natc.std()),
+            "bound_rate_mean": float(np.mean([row["bound_rate"] for row in mine])),
+            "overfull_mean": float(np.mean([row["overfull_bindings"] for row in mine])),
+            "dr": float(dr_share[contestants.index(m)]) if m in contestants else float("nan"),
+            "dr_vs_greedy": float(wins.mean()),
+        })
+    return summary

@@ -1,0 +1,110 @@
+"""Method names of ``evaluate`` (DESIGN §7) resolved to :class:`SwarmPolicy` objects."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from sb3_swarm.common.metadata import (
+    check_compatible,
+    config_for_model,
+    infer_metadata,
+    read_metadata,
+)
+from sb3_swarm.envs.config import SwarmConfig
+from sb3_swarm.envs.world import SwarmWorld
+from sb3_swarm.heuristics import GreedyPolicy, OraclePolicy, PolicyImprovement, RandomPolicy
+
+HEURISTICS = ("random", "greedy", "greedy_utility", "oracle")
+PI_SUFFIX = "+pi"
+
+
+def algorithm_classes() -> dict[str, Any]:
+    """Algorithm name -> class, for loading zips (project algorithms and SB3's)."""
+    from sb3_contrib import QRDQN, TQC, MaskablePPO
+    from stable_baselines3 import A2C, DDPG, DQN, PPO, SAC, TD3
+
+    classes: dict[str, Any] = {"a2c": A2C, "ddpg": DDPG, "dqn": DQN, "ppo": PPO, "sac": SAC,
+                               "td3": TD3, "qrdqn": QRDQN, "tqc": TQC, "maskable_ppo": MaskablePPO,
+                               "ppo_mask": MaskablePPO}
+    from sb3_swarm.algorithms import PROJECT_ALGORITHMS
+
+    classes.update(PROJECT_ALGORITHMS)
+    return classes
+
+
+class ModelPolicy:
+    """A saved SB3 model acting deterministically on the swarm's observations.
+
+    Parameters
+    ----------
+    model
+        A loaded SB3 model.
+    metadata
+        Its swarm metadata (:mod:`sb3_swarm.common.metadata`).
+    """
+
+    needs_obs = True
+
+    def __init__(self, model: Any, metadata: dict[str, Any]) -> None:
+        self.model = model
+        self.metadata = metadata
+        self.reward_mode = metadata.get("reward_mode", "paper")
+
+    def reset(self, seed: int) -> None:
+        pass
+
+    def act(self, world: SwarmWorld, obs: np.ndarray | None) -> np.ndarray:
+        actions, _ = self.model.predict(obs, deterministic=True)
+        choices = world.choices_from_actions(actions)
+        return np.where(world.robot_bound, world.robot_target, choices)
+
+
+def load_model_policy(spec: str, config: SwarmConfig) -> tuple[ModelPolicy, SwarmConfig]:
+    """Load ``path.zip`` (written by this project) or ``algo:path.zip`` (plain SB3).
+
+    Returns the policy and the config it runs under (the evaluated scale with the
+    model's observation fields).
+    """
+    classes = algorithm_classes()
+    algo, _, path = spec.rpartition(":") if ":" in spec else ("", "", spec)
+    if algo and algo.lower() not in classes:
+        raise ValueError(f"unknown algorithm {algo!r} in {spec!r}; known: {sorted(classes)}")
+    metadata = read_metadata(path)
+    if metadata is None and not algo:
+        raise ValueError(f"{path} is a plain SB3 zip without swarm metadata: "
+                         f"give it as 'algo:{path}' (e.g. dqn:{path})")
+    name = (algo or metadata["algo"]).lower()
+    if name not in classes:
+        raise ValueError(f"{path} was written by unknown algorithm {name!r}")
+    model = classes[name].load(path, device="cpu")
+    if metadata is None:
+        metadata = infer_metadata(model.observation_space.shape[0], model.action_space, config, name)
+    run_config = config_for_model(metadata, config)
+    check_compatible(metadata, run_config)
+    return ModelPolicy(model, metadata), run_config
+
+
+def resolve_method(name: str, config: SwarmConfig):
+    """``(policy, config)`` for a method name: a heuristic, a model path, with optional ``+pi``."""
+    if not isinstance(name, str) or not name:
+        raise ValueError(f"invalid method {name!r}")
+    base_name = name[: -len(PI_SUFFIX)] if name.endswith(PI_SUFFIX) else name
+    if base_name == "random":
+        policy, run_config = RandomPolicy(), config
+    elif base_name == "greedy":
+        policy, run_config = GreedyPolicy("paper"), config
+    elif base_name == "greedy_utility":
+        policy, run_config = GreedyPolicy("utility"), config
+    elif base_name == "oracle":
+        policy, run_config = OraclePolicy(), config
+    elif base_name.endswith(".zip") or Path(base_name.rpartition(":")[2]).suffix == ".zip":
+        policy, run_config = load_model_policy(base_name, config)
+    else:
+        raise ValueError(f"unknown method {name!r}: use one of {list(HEURISTICS)}, a model "
+                         f"path (.zip, or algo:path.zip), optionally with '{PI_SUFFIX}'")
+    if name.endswith(PI_SUFFIX):
+        policy = PolicyImprovement(policy)
+    return policy, run_config

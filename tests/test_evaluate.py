@@ -1,0 +1,116 @@
+import csv
+
+import numpy as np
+import pytest
+
+from sb3_swarm.cli import main
+from sb3_swarm.envs import SwarmWorld, make_config
+from sb3_swarm.evaluation import evaluate_methods, run_episode
+from sb3_swarm.heuristics import (
+    GreedyPolicy,
+    OraclePolicy,
+    PolicyImprovement,
+    RandomPolicy,
+    deviation_probability,
+    least_travel,
+    utility_bound,
+)
+
+
+@pytest.fixture(scope="module")
+def n20():
+    rows, summary = evaluate_methods(["random", "greedy", "greedy_utility", "oracle", "greedy+pi"],
+                                     make_config(preset="N20-M4"), n_scenarios=12, first_seed=90000)
+    return rows, {row["method"]: row for row in summary}
+
+
+def test_ordering_and_bound(n20):
+    rows, s = n20
+    assert s["oracle"]["natu_mean"] > s["greedy_utility"]["natu_mean"] > s["greedy"]["natu_mean"] \
+        > s["random"]["natu_mean"]
+    assert max(row["natu"] for row in rows) <= 1.0 + 1e-9
+    assert s["oracle"]["overfull_mean"] == 0.0
+
+
+def test_oracle_never_loses_to_greedy_by_more_than_noise(n20):
+    rows, _ = n20
+    by = {(r["scenario"], r["method"]): r["utility"] for r in rows}
+    gaps = [by[(k, "oracle")] - by[(k, "greedy")] for k in range(12)]
+    assert min(gaps) > -0.05 * np.mean([abs(by[(k, "greedy")]) for k in range(12)])
+
+
+def test_dr_definitions(n20):
+    _, s = n20
+    contenders = [m for m in s if m != "oracle"]
+    assert np.isclose(sum(s[m]["dr"] for m in contenders), 1.0)
+    assert np.isnan(s["oracle"]["dr"])
+    assert s["greedy"]["dr_vs_greedy"] == 0.5
+
+
+def test_greedy_always_added():
+    _, summary = evaluate_methods(["random"], make_config(n_robots=5, n_tasks=2), n_scenarios=2)
+    assert [row["method"] for row in summary] == ["random", "greedy"]
+
+
+def test_bound_dominates_any_executed_utility():
+    cfg = make_config(n_robots=15, n_tasks=3)
+    world = SwarmWorld(cfg)
+    for seed in range(5):
+        world.reset(seed)
+        bound = utility_bound(world)
+        travel = least_travel(world)
+        assert np.all(travel >= 0)
+        for policy in (GreedyPolicy(), GreedyPolicy("utility"), OraclePolicy(), RandomPolicy()):
+            assert run_episode(policy, world, seed)["utility"] <= bound + 1e-9
+
+
+def test_policy_improvement_deterministic_and_probability_range():
+    cfg = make_config(n_robots=15, n_tasks=3)
+    world = SwarmWorld(cfg)
+    a = run_episode(PolicyImprovement(RandomPolicy()), world, 4)
+    b = run_episode(PolicyImprovement(RandomPolicy()), world, 4)
+    assert a == b
+    world.reset(0)
+    delta = deviation_probability(world, np.zeros(15, dtype=int))
+    assert np.all((delta >= 0) & (delta <= 1))
+
+
+def test_negative_scenarios_rejected():
+    with pytest.raises(ValueError, match="n_scenarios"):
+        evaluate_methods(["greedy"], make_config(n_robots=5, n_tasks=2), n_scenarios=-1)
+
+
+def test_cli_evaluate_writes_files(tmp_path, capsys):
+    out = tmp_path / "res"
+    assert main(["evaluate", "--env", "N8-M2", "--methods", "greedy", "oracle", "greedy+pi",
+                 "--scenarios", "3", "--out", str(out)]) == 0
+    assert "| greedy+pi |" in capsys.readouterr().out
+    with open(out / "summary.csv") as handle:
+        summary = list(csv.DictReader(handle))
+    assert [row["method"] for row in summary] == ["greedy", "oracle", "greedy+pi"]
+    with open(out / "scenarios.csv") as handle:
+        assert len(list(csv.DictReader(handle))) == 9
+    assert (out / "summary.md").exists()
+
+
+@pytest.mark.parametrize("args,message", [
+    (["--env", "N8"], "unknown preset"),
+    (["--methods", "bogus"], "unknown method"),
+    (["--scenarios", "-2"], "scenarios"),
+    (["--methods", "missing.zip"], "not found"),
+    (["--env-kwargs", "tau:-1"], "tau"),
+])
+def test_cli_errors_are_one_line(args, message, capsys):
+    defaults = {"--env": "N8-M2", "--scenarios": "2"}
+    argv = ["evaluate"] + [part for flag, value in defaults.items() if flag not in args
+                           for part in (flag, value)] + args
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert message in err and "\n" not in err and "Traceback" not in err
+
+
+def test_cli_corrupt_model(tmp_path, capsys):
+    bad = tmp_path / "model.zip"
+    bad.write_bytes(b"not a zip")
+    assert main(["evaluate", "--env", "N8-M2", "--scenarios", "1", "--methods", str(bad)]) == 2
+    assert "not a Stable-Baselines3 model zip" in capsys.readouterr().err
