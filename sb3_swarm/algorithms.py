@@ -2,4 +2,6 @@
 
 from __future__ import annotations
 
-PROJECT_ALGORITHMS: dict[str, type] = {}
+from sb3_swarm.lia_maddpg import LIA_MADDPG
+
+PROJECT_ALGORITHMS: dict[str, type] = {"lia_maddpg": LIA_MADDPG}

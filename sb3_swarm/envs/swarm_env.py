@@ -20,6 +20,7 @@ from sb3_swarm.envs.world import (
 )
 
 INFO_LEVELS = ("full", "lean")
+BACKENDS = ("numpy", "pybullet")
 
 
 class SwarmTaskAllocationEnv(ParallelEnv, EzPickle):
@@ -35,6 +36,12 @@ class SwarmTaskAllocationEnv(ParallelEnv, EzPickle):
         ``"rgb_array"`` or ``None``.
     info_level
         ``"full"``: every per-robot info of DESIGN §7; ``"lean"``: only the episode summary.
+    backend
+        ``"numpy"`` (the vectorized world) or ``"pybullet"`` (robots moved by PyBullet,
+        :class:`~sb3_swarm.envs.pybullet_world.PyBulletSwarmWorld`; needs the ``sim`` extra).
+    accel_limit, collisions
+        PyBullet backend only: the robots' acceleration limit in m/s^2 (``None``: unlimited)
+        and whether robots collide with each other.
     **fields
         SwarmConfig fields (``n_robots``, ``n_tasks``, ``max_cycles``, ...).
     """
@@ -43,9 +50,17 @@ class SwarmTaskAllocationEnv(ParallelEnv, EzPickle):
                 "is_parallelizable": True, "render_fps": 10}
 
     def __init__(self, config: SwarmConfig | None = None, preset: str | None = None,
-                 render_mode: str | None = None, info_level: str = "full", **fields: Any) -> None:
+                 render_mode: str | None = None, info_level: str = "full", backend: str = "numpy",
+                 accel_limit: float | None = None, collisions: bool = False, **fields: Any) -> None:
         EzPickle.__init__(self, config=config, preset=preset, render_mode=render_mode,
-                          info_level=info_level, **fields)
+                          info_level=info_level, backend=backend, accel_limit=accel_limit,
+                          collisions=collisions, **fields)
+        if not isinstance(backend, str) or backend not in BACKENDS:
+            raise ValueError(f"backend={backend!r}: must be one of {BACKENDS}")
+        if backend == "numpy" and (accel_limit is not None or collisions):
+            raise ValueError("accel_limit and collisions need backend='pybullet'")
+        self.backend = backend
+        self._world_kwargs = {"accel_limit": accel_limit, "collisions": collisions}
         if config is None:
             config = make_config(preset=preset, **fields)
         elif preset is not None or fields:
@@ -64,7 +79,14 @@ class SwarmTaskAllocationEnv(ParallelEnv, EzPickle):
 
     def _set_config(self, config: SwarmConfig) -> None:
         self.config = config
-        self.world = SwarmWorld(config)
+        if getattr(self, "world", None) is not None and hasattr(self.world, "close"):
+            self.world.close()
+        if self.backend == "pybullet":
+            from sb3_swarm.envs.pybullet_world import PyBulletSwarmWorld
+
+            self.world = PyBulletSwarmWorld(config, **self._world_kwargs)
+        else:
+            self.world = SwarmWorld(config)
         t = config.max_tasks
         self._obs_space = gymnasium.spaces.Box(-2.0, 2.0, (self.world.obs_size,), np.float32)
         if config.action_type == "discrete":
@@ -191,10 +213,13 @@ class SwarmTaskAllocationEnv(ParallelEnv, EzPickle):
         if self.render_mode is None:
             gymnasium.logger.warn("render() called without render_mode='rgb_array'")
             return None
+        if self.backend == "pybullet":
+            return self.world.render_rgb()
         return render_frame(self.world.snapshot(), self.config.field_size, self.config.d_bind)
 
     def close(self) -> None:
-        pass
+        if hasattr(self.world, "close"):
+            self.world.close()
 
 
 def parallel_env(**kwargs: Any) -> SwarmTaskAllocationEnv:

@@ -91,6 +91,16 @@ class SwarmWorld:
         self.obs_size = observation_size(config)
         self._obs = np.zeros((self.n_robots, self.obs_size), dtype=np.float32)
         self._arange = np.arange(self.n_robots)
+        layout = observation_layout(config)
+        # flat offsets into ``_obs`` of each robot's own-target one-hot and of each
+        # neighbour slot's previous-target one-hot: one-hots are set with ``np.put``
+        self._target_offset = self._arange * self.obs_size + layout["self_target"].start
+        neigh_width = 4 + config.max_tasks + 2
+        self._neighbor_offset = (self._target_offset[:, None] - layout["self_target"].start
+                                 + layout["neighbors"].start + 4
+                                 + np.arange(config.alpha) * neigh_width)
+        # divisors of the neighbour features x, y, vx, vy
+        self._neighbor_scale = np.array([config.field_size] * 2 + [SPEED_SCALE] * 2)[:, None, None]
         self._seeded = False
 
     # ------------------------------------------------------------------ scenario
@@ -240,21 +250,10 @@ class SwarmWorld:
         self.step_count += 1
         task_pos = self.task_pos
         # (3) robots move
-        goal = task_pos[target]
-        delta = goal - self.robot_pos
-        dist = np.sqrt(np.einsum("nk,nk->n", delta, delta))
-        move = np.minimum(self.robot_speed * cfg.tau, dist) * free
-        unit = delta / np.maximum(dist, 1e-12)[:, None]
-        displacement = np.where(free[:, None], unit * move[:, None],
-                                (task_pos - old_task_pos)[target])
-        self.robot_pos = self.robot_pos + displacement
-        self.robot_vel = displacement / cfg.tau
-        moving = move > 0
-        self.robot_heading = np.where(moving, np.arctan2(unit[:, 1], unit[:, 0]), self.robot_heading)
+        move, remaining_dist = self._advance_robots(target, free, old_task_pos, task_pos)
         self.robot_path = self.robot_path + move
         self.moved = move
         # (4) binding, paid closest-first per task up to the remaining capacity
-        remaining_dist = dist - move
         binding = free & (remaining_dist <= cfg.d_bind)
         paid_now = np.zeros(self.n_robots, dtype=bool)
         if binding.any():
@@ -276,7 +275,7 @@ class SwarmWorld:
         if cfg.clip_congestion:
             congestion = np.minimum(congestion, 0.0)
         congestion = cfg.phi3 * congestion * free
-        task_reward = cfg.phi1 * self.reward[self._arange, target] * paid_now
+        task_reward = cfg.phi1 * self.reward.take(self._arange * self.n_tasks + target) * paid_now
         if cfg.reward_mode == "paper":
             travel = -cfg.phi2 * free
         else:
@@ -284,6 +283,30 @@ class SwarmWorld:
         self.reward_terms = {"travel": travel, "congestion": congestion, "task": task_reward}
         self._neighbors_cache = None
         return travel + congestion + task_reward
+
+    def _advance_robots(self, target: np.ndarray, free: np.ndarray, old_task_pos: np.ndarray,
+                        task_pos: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Step (3): move the robots over one decision step; the hook of other backends.
+
+        Free robots go straight toward their target's new position, ``min(v * tau, distance)``;
+        bound robots move by their task's displacement. Updates ``robot_pos``, ``robot_vel``
+        and ``robot_heading``; returns ``(move, remaining_dist)``: the distance each robot
+        travelled while free (0 for bound robots) and each robot's distance to its target
+        afterwards (used for the free robots only).
+        """
+        cfg = self.config
+        goal = task_pos.take(target, axis=0)
+        delta = goal - self.robot_pos
+        dist = np.sqrt(np.einsum("nk,nk->n", delta, delta))
+        move = np.minimum(self.robot_speed * cfg.tau, dist) * free
+        unit = delta / np.maximum(dist, 1e-12)[:, None]
+        displacement = np.where(free[:, None], unit * move[:, None],
+                                (task_pos - old_task_pos).take(target, axis=0))
+        self.robot_pos = self.robot_pos + displacement
+        self.robot_vel = displacement / cfg.tau
+        moving = move > 0
+        self.robot_heading = np.where(moving, np.arctan2(unit[:, 1], unit[:, 0]), self.robot_heading)
+        return move, dist - move
 
     # ------------------------------------------------------------------ actions
     def valid_tasks(self) -> np.ndarray:
@@ -330,71 +353,97 @@ class SwarmWorld:
         """The alpha nearest robots of each robot, ordered by (distance, index).
 
         Returns ``(indices, distances)``, both (N, alpha); missing entries are -1 / inf.
+        The result is cached until the next :meth:`step`.
         """
         if self._neighbors_cache is not None:
             return self._neighbors_cache
         cfg, n = self.config, self.n_robots
         alpha = cfg.alpha
-        indices = np.full((n, alpha), -1, dtype=np.int64)
-        distances = np.full((n, alpha), np.inf)
+        indices = distances = None
         k = min(alpha + 1, n)
         if alpha > 0 and n > 1:
-            if n <= 64:
-                diff = self.robot_pos[:, None, :] - self.robot_pos[None, :, :]
-                dist_all = np.sqrt(np.einsum("ijk,ijk->ij", diff, diff))
+            if n <= 64:  # brute force beats the k-d tree here
+                x, y = self.robot_pos[:, 0], self.robot_pos[:, 1]
+                dx, dy = x[:, None] - x, y[:, None] - y
+                dist_all = np.sqrt(dx * dx + dy * dy)
                 idx = np.argpartition(dist_all, k - 1, axis=1)[:, :k] if k < n else \
                     np.broadcast_to(self._arange, (n, n)).copy()
-                dist = np.take_along_axis(dist_all, idx, axis=1)
+                dist = dist_all[self._arange[:, None], idx]
             else:
                 dist, idx = cKDTree(self.robot_pos).query(self.robot_pos, k=k)
-            dist = np.where(idx == self._arange[:, None], np.inf, dist)
-            order = np.lexsort((idx, dist), axis=1)[:, :alpha]
-            idx = np.take_along_axis(idx, order, axis=1)
-            dist = np.take_along_axis(dist, order, axis=1)
+            idx, dist = self._order_neighbors(idx, dist, alpha)
             valid = np.isfinite(dist)
             if cfg.perception_radius is not None:
                 valid &= dist <= cfg.perception_radius
             width = idx.shape[1]
-            indices[:, :width] = np.where(valid, idx, -1)
-            distances[:, :width] = np.where(valid, dist, np.inf)
+            if width == alpha and valid.all():
+                indices = np.ascontiguousarray(idx, dtype=np.int64)
+                distances = np.ascontiguousarray(dist, dtype=np.float64)
+            else:
+                indices = np.full((n, alpha), -1, dtype=np.int64)
+                distances = np.full((n, alpha), np.inf)
+                indices[:, :width] = np.where(valid, idx, -1)
+                distances[:, :width] = np.where(valid, dist, np.inf)
+        if indices is None:
+            indices, distances = np.full((n, alpha), -1, dtype=np.int64), np.full((n, alpha), np.inf)
         self._neighbors_cache = (indices, distances)
         return self._neighbors_cache
+
+    def _order_neighbors(self, idx: np.ndarray, dist: np.ndarray,
+                         alpha: int) -> tuple[np.ndarray, np.ndarray]:
+        """Drop each robot itself from its (N, k) candidates and order them by (distance, index).
+
+        Returns at most ``alpha`` columns; a robot's own entry, if kept, has distance inf.
+        The k-d tree (and, for small rows, ``argpartition``) returns candidates sorted by
+        distance with the robot itself first; when that holds without ties, dropping the
+        first column is the whole job, otherwise the candidates are sorted explicitly.
+        """
+        if (idx[:, 0] == self._arange).all() and (dist[:, 2:] > dist[:, 1:-1]).all():
+            return idx[:, 1:alpha + 1], dist[:, 1:alpha + 1]
+        dist = np.where(idx == self._arange[:, None], np.inf, dist)
+        order = np.lexsort((idx, dist), axis=1)[:, :alpha]
+        return np.take_along_axis(idx, order, axis=1), np.take_along_axis(dist, order, axis=1)
 
     def observe(self) -> np.ndarray:
         """(N, obs_size) float32 observations in the layout of :func:`observation_layout`.
 
         The returned array is reused by the next call; copy it to keep it.
+
+        Every feature is computed in float64 and rounded to float32 once, when it is
+        written. Robot-task features are computed on (feature, M, N) arrays and neighbour
+        features on (feature, N, alpha) arrays: a few large numpy calls, none of them
+        broadcasting over a trailing axis of length 2 (slow in numpy).
         """
         self._require_reset()
         cfg, n, m, t = self.config, self.n_robots, self.n_tasks, self.config.max_tasks
         size = cfg.field_size
         obs = self._obs
         obs.fill(0.0)
-        rows = self._arange
-        obs[:, 0:2] = self.robot_pos / size
+        pos, vel, heading = self.robot_pos, self.robot_vel, self.robot_heading
+        obs[:, 0:2] = pos / size
         obs[:, 2] = self.robot_speed / SPEED_SCALE
-        obs[:, 3] = np.cos(self.robot_heading)
-        obs[:, 4] = np.sin(self.robot_heading)
+        obs[:, 3] = np.cos(heading)
+        obs[:, 4] = np.sin(heading)
         obs[:, 5] = ~self.robot_bound
         has_target = self.robot_target >= 0
-        obs[rows[has_target], 6 + self.robot_target[has_target]] = 1.0
-        # tasks
+        np.put(obs, (self._target_offset + self.robot_target)[has_target], 1.0)
+        # tasks: feature f of task j for robot i is tasks_t[f, j, i]
         start = 6 + t
         nf = len(TASK_FEATURES)
-        tasks = obs[:, start:start + t * nf].reshape(n, t, nf)
+        tasks_t = obs[:, start:start + t * nf].reshape(n, t, nf)[:, :m].transpose(2, 1, 0)
         task_pos, task_heading = self.task_pos, self.task_heading
-        rel = (task_pos[None, :, :] - self.robot_pos[:, None, :]) / size
-        task_vel = self.task_speed[:, None] * np.stack([np.cos(task_heading), np.sin(task_heading)], 1)
-        dheading = task_heading[None, :] - self.robot_heading[:, None]
-        tasks[:, :m, 0:2] = rel
-        tasks[:, :m, 2:4] = (task_vel[None, :, :] - self.robot_vel[:, None, :]) / SPEED_SCALE
-        tasks[:, :m, 4] = np.cos(dheading)
-        tasks[:, :m, 5] = np.sin(dheading)
-        tasks[:, :m, 6] = np.sqrt(np.einsum("nmk,nmk->nm", rel, rel))
-        tasks[:, :m, 7] = self.task_bound / self.capacity
-        tasks[:, :m, 8] = self.reward
-        tasks[:, :m, 9] = 1.0
-        # neighbours
+        rel = (task_pos.T[:, :, None] - pos.T[:, None, :]) / size
+        tasks_t[0:2] = rel
+        task_vel = self.task_speed * np.array((np.cos(task_heading), np.sin(task_heading)))
+        tasks_t[2:4] = (task_vel[:, :, None] - vel.T[:, None, :]) / SPEED_SCALE
+        dheading = task_heading[:, None] - heading
+        tasks_t[4] = np.cos(dheading)
+        tasks_t[5] = np.sin(dheading)
+        tasks_t[6] = np.sqrt(rel[0] * rel[0] + rel[1] * rel[1])
+        tasks_t[7] = (self.task_bound / self.capacity)[:, None]
+        tasks_t[8] = self.reward.T
+        tasks_t[9] = 1.0
+        # neighbours: relative position and velocity, previous-target one-hot, valid flag
         alpha = cfg.alpha
         if alpha > 0:
             start = start + t * nf
@@ -402,12 +451,15 @@ class SwarmWorld:
             neigh = obs[:, start:start + alpha * width].reshape(n, alpha, width)
             idx, _ = self.neighbors()
             valid = idx >= 0
-            safe = np.where(valid, idx, 0)
-            neigh[:, :, 0:2] = (self.robot_pos[safe] - self.robot_pos[:, None, :]) / size * valid[..., None]
-            neigh[:, :, 2:4] = (self.robot_vel[safe] - self.robot_vel[:, None, :]) / SPEED_SCALE \
-                * valid[..., None]
-            prev = np.where(self.robot_target[safe] >= 0, self.robot_target[safe], t)
-            r_i, r_k = np.nonzero(valid)
-            neigh[r_i, r_k, 4 + prev[r_i, r_k]] = 1.0
+            all_valid = valid.all()
+            safe = idx if all_valid else np.where(valid, idx, 0)
+            # feature f of neighbour slot k of robot i is rel[f, k, i]
+            state = np.concatenate((pos, vel), axis=1).T  # (4, N): x, y, vx, vy
+            rel = (state.take(safe.T, axis=1) - state[:, None, :]) / self._neighbor_scale
+            neigh.transpose(2, 1, 0)[0:4] = rel if all_valid else rel * valid.T
+            prev = self.robot_target.take(safe)
+            prev[prev < 0] = t
+            flat = self._neighbor_offset + prev
+            np.put(obs, flat if all_valid else flat[valid], 1.0)
             neigh[:, :, -1] = valid
         return obs

@@ -1,0 +1,1 @@
+"""Speed benchmarks (DESIGN §8): each prints its figures and the ratio to its peer."""

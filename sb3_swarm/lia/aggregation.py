@@ -1,0 +1,70 @@
+"""Local Information Aggregation (paper section 3.1, eq. 14-16), batched in torch.
+
+Arrays in, arrays out: this module knows no env. Shapes: ``B`` sampled swarm steps,
+``N`` robots, ``F`` features.
+"""
+
+from __future__ import annotations
+
+import torch as th
+
+
+def pairwise_distances(positions: th.Tensor) -> th.Tensor:
+    """(B, N, N) Euclidean distances between the robots of each swarm step."""
+    diff = positions[:, :, None, :] - positions[:, None, :, :]
+    return diff.pow(2).sum(-1).sqrt()
+
+
+def related_set(distances: th.Tensor, actions: th.Tensor, alpha: int,
+                row_actions: th.Tensor | None = None) -> th.Tensor:
+    """(B, N, N) bool mask of G_i: the alpha nearest robots of i plus every robot whose
+    effective action equals i's, self excluded.
+
+    Parameters
+    ----------
+    distances
+        (B, N, N) from :func:`pairwise_distances`.
+    actions
+        (B, N) effective task index of each robot (column side).
+    alpha
+        Number of nearest neighbours.
+    row_actions
+        (B, N) the action robot i is evaluated with (row side); defaults to ``actions``.
+        The actor update replaces only robot i's action, so rows use the new actions and
+        columns the stored ones.
+    """
+    batch, n, _ = distances.shape
+    eye = th.eye(n, dtype=th.bool, device=distances.device)[None]
+    row_actions = actions if row_actions is None else row_actions
+    same = (row_actions[:, :, None] == actions[:, None, :]) & ~eye
+    k = min(alpha, n - 1)
+    if k <= 0:
+        return same
+    masked = distances.masked_fill(eye, float("inf"))
+    nearest = masked.topk(k, dim=-1, largest=False).indices
+    near = th.zeros_like(same).scatter_(-1, nearest, True)
+    return near | same
+
+
+def lia_weights(distances: th.Tensor, mask: th.Tensor, beta: float = -1.0,
+                min_distance: float = 1e-3) -> th.Tensor:
+    """Eq. 16: ``w_ik = d_ik^beta / sum_{k in G_i} d_ik^beta`` over the related set.
+
+    ``beta < 0`` weighs closer robots more; distances are floored at ``min_distance``.
+    Rows with an empty related set get all-zero weights.
+    """
+    raw = distances.clamp_min(min_distance).pow(beta) * mask
+    total = raw.sum(-1, keepdim=True)
+    return raw / total.clamp_min(1e-12)
+
+
+def mean_weights(batch: int, n: int, device: th.device | str = "cpu") -> th.Tensor:
+    """(B, N, N) uniform weights over every other robot (the ``global_mean`` ablation)."""
+    weights = th.full((n, n), 1.0 / max(n - 1, 1), device=device)
+    weights.fill_diagonal_(0.0)
+    return weights.expand(batch, n, n)
+
+
+def aggregate(weights: th.Tensor, values: th.Tensor) -> th.Tensor:
+    """Eq. 14-15: ``phi_i = sum_k w_ik v_k`` for (B, N, F) values."""
+    return th.bmm(weights, values)

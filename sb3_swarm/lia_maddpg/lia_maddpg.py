@@ -1,0 +1,297 @@
+"""LIA_MADDPG: MADDPG with a shared critic on Local Information Aggregation (Algorithm 1)."""
+
+from __future__ import annotations
+
+import warnings
+from typing import Any, ClassVar, TypeVar
+
+import numpy as np
+import torch as th
+from gymnasium import spaces
+from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
+from stable_baselines3.common.policies import BasePolicy
+from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedule
+from stable_baselines3.common.utils import polyak_update
+from torch.nn import functional as F
+
+from sb3_swarm.common.metadata import (
+    ModelMismatchError,
+    check_compatible,
+    make_metadata,
+    read_metadata,
+)
+from sb3_swarm.envs.config import SwarmConfig
+from sb3_swarm.lia_maddpg.buffers import JointReplayBuffer, JointSamples
+from sb3_swarm.lia_maddpg.policies import CRITIC_INPUTS, LIACritic, LIAPolicy, SwarmActor
+
+SelfLIA_MADDPG = TypeVar("SelfLIA_MADDPG", bound="LIA_MADDPG")
+
+
+def swarm_config_of(env) -> SwarmConfig:
+    """The SwarmConfig of a swarm VecEnv (``make_swarm_vec_env``), or a clear error."""
+    try:
+        config = env.get_attr("config", [0])[0]
+    except (AttributeError, IndexError, TypeError):
+        config = None
+    if not isinstance(config, SwarmConfig):
+        raise ValueError("LIA_MADDPG needs a swarm VecEnv built by make_swarm_vec_env "
+                         "(its sub-envs must expose a SwarmConfig as `config`)")
+    if config.action_type != "continuous":
+        raise ValueError("LIA_MADDPG needs action_type='continuous' (per-task scores)")
+    return config
+
+
+class LIA_MADDPG(OffPolicyAlgorithm):
+    """LIA_MADDPG (paper section 3): a shared deterministic actor over task scores and a
+    shared critic G(o_i, a_i, phi_i(o), phi_i(a)) on the locally related robots.
+
+    Units as in SB3: ``total_timesteps``, ``learning_starts`` and ``buffer_size`` count robot
+    transitions; ``batch_size`` counts sampled swarm steps (each N transitions).
+
+    :param policy: ``"MlpPolicy"`` or a :class:`LIAPolicy` subclass
+    :param env: a swarm VecEnv from :func:`sb3_swarm.make_swarm_vec_env` (continuous actions)
+    :param learning_rate: critic learning rate (the paper: 1e-3)
+    :param actor_learning_rate: actor learning rate (the paper: 2e-3)
+    :param buffer_size: replay capacity in robot transitions
+    :param learning_starts: robot transitions collected with uniform random scores first
+    :param batch_size: sampled swarm steps per gradient step
+    :param tau: soft update coefficient eta (the paper: 0.01)
+    :param gamma: discount factor
+    :param train_freq: update every ``train_freq`` VecEnv steps
+    :param gradient_steps: gradient steps per update (-1: as many as VecEnv steps collected)
+    :param n_steps: rewards summed over up to ``n_steps`` swarm steps before bootstrapping
+    :param critic_input: ``"lia"``, ``"global_mean"``, ``"joint"`` (plain MADDPG) or ``"none"``
+    :param lia_alpha: nearest neighbours in the related set G_i
+    :param lia_beta: exponent of eq. 16 (< 0: closer robots weigh more)
+    :param exploration_sigma: std of the Gaussian noise added to the actor's scores each step
+    :param episode_noise_sigma: std of a per-robot noise on the scores drawn at each episode
+        start and held for the episode, so exploring robots follow one perturbed target
+        consistently instead of dithering
+    :param exploration_epsilon: chance that a robot takes uniform random scores instead
+    :param gumbel_temperature: temperature of the straight-through Gumbel-softmax
+    :param logit_regularization: weight of the squared-logit penalty of the actor loss
+    :param policy_delay: actor and target updates every ``policy_delay`` critic updates
+    :param max_grad_norm: gradient clipping of actor and critic
+    :param prioritized_replay: prioritised replay over swarm steps
+    :param priority_alpha: priority exponent
+    :param priority_beta: importance-weight exponent
+    :param stats_window_size: episodes averaged in the rollout logs
+    :param tensorboard_log: tensorboard folder (None: no logging)
+    :param policy_kwargs: extra :class:`LIAPolicy` arguments (``hidden``, ``normalization``, ...)
+    :param verbose: 0 silent, 1 info, 2 debug
+    :param seed: random seed of the networks, the exploration and the buffer sampling
+    :param device: torch device
+    :param _init_setup_model: build the networks at construction
+    """
+
+    policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {"MlpPolicy": LIAPolicy}
+    policy: LIAPolicy
+    actor: SwarmActor
+    actor_target: SwarmActor
+    critic: LIACritic
+    critic_target: LIACritic
+    replay_buffer: JointReplayBuffer
+
+    def __init__(self, policy: str | type[LIAPolicy], env: GymEnv | str,
+                 learning_rate: float | Schedule = 1e-3, actor_learning_rate: float = 2e-3,
+                 buffer_size: int = 1_000_000, learning_starts: int = 10_000,
+                 batch_size: int = 64, tau: float = 0.01, gamma: float = 0.95,
+                 train_freq: int | tuple[int, str] = 1, gradient_steps: int = 1,
+                 n_steps: int = 1, critic_input: str = "lia", lia_alpha: int = 10, lia_beta: float = -1.0,
+                 exploration_sigma: float = 0.1, episode_noise_sigma: float = 0.0,
+                 exploration_epsilon: float = 0.02,
+                 gumbel_temperature: float = 1.0, logit_regularization: float = 1e-3,
+                 policy_delay: int = 1, max_grad_norm: float = 10.0,
+                 prioritized_replay: bool = False, priority_alpha: float = 0.6,
+                 priority_beta: float = 0.4, stats_window_size: int = 100,
+                 tensorboard_log: str | None = None, policy_kwargs: dict[str, Any] | None = None,
+                 verbose: int = 0, seed: int | None = None, device: th.device | str = "auto",
+                 _init_setup_model: bool = True) -> None:
+        if critic_input not in CRITIC_INPUTS:
+            raise ValueError(f"critic_input={critic_input!r}: must be one of {CRITIC_INPUTS}")
+        if env is not None and not isinstance(env, str):
+            swarm_config_of(env)
+        super().__init__(policy, env, learning_rate, buffer_size, learning_starts, batch_size,
+                         tau, gamma, train_freq, gradient_steps, action_noise=None,
+                         replay_buffer_class=JointReplayBuffer, policy_kwargs=policy_kwargs,
+                         stats_window_size=stats_window_size, tensorboard_log=tensorboard_log,
+                         verbose=verbose, device=device, seed=seed, sde_support=False,
+                         supported_action_spaces=(spaces.Box,), support_multi_env=True)
+        self.actor_learning_rate = actor_learning_rate
+        self.n_steps = n_steps
+        self.critic_input = critic_input
+        self.lia_alpha, self.lia_beta = lia_alpha, lia_beta
+        self.exploration_sigma, self.exploration_epsilon = exploration_sigma, exploration_epsilon
+        self.episode_noise_sigma = episode_noise_sigma
+        self.gumbel_temperature = gumbel_temperature
+        self.logit_regularization = logit_regularization
+        self.policy_delay, self.max_grad_norm = policy_delay, max_grad_norm
+        self.prioritized_replay = prioritized_replay
+        self.priority_alpha, self.priority_beta = priority_alpha, priority_beta
+        if _init_setup_model:
+            self._setup_model()
+
+    # ------------------------------------------------------------------ setup
+    def _setup_model(self) -> None:
+        saved = getattr(self, "swarm_metadata", None)
+        if self.env is not None:
+            config = swarm_config_of(self.env)
+            if saved is not None:
+                check_compatible(saved, config)
+                if self.critic_input == "joint" and saved["trained_n_robots"] != config.n_robots:
+                    raise ModelMismatchError(
+                        f"a joint-critic (MADDPG) model is built for n_robots="
+                        f"{saved['trained_n_robots']}; the env has {config.n_robots}")
+            else:
+                self.swarm_metadata = make_metadata("lia_maddpg", config)
+            self.n_robots = config.n_robots
+        elif saved is None:
+            raise ValueError("LIA_MADDPG needs a swarm env to build its model")
+        max_tasks, obs_alpha = self.swarm_metadata["max_tasks"], self.swarm_metadata["alpha"]
+        self.policy_kwargs = {**self.policy_kwargs, "max_tasks": max_tasks,
+                              "obs_alpha": obs_alpha,
+                              "actor_learning_rate": self.actor_learning_rate,
+                              "critic_input": self.critic_input, "lia_alpha": self.lia_alpha,
+                              "lia_beta": self.lia_beta}
+        if self.critic_input == "joint":
+            self.policy_kwargs["n_robots"] = self.swarm_metadata["trained_n_robots"]
+        self.replay_buffer_kwargs = {"n_robots": self.n_robots,
+                                     "prioritized": self.prioritized_replay,
+                                     "priority_alpha": self.priority_alpha,
+                                     "priority_beta": self.priority_beta,
+                                     "n_steps": self.n_steps, "gamma": self.gamma}
+        with warnings.catch_warnings():
+            # SB3 warns that it does not set up n-step returns itself: the joint buffer does
+            warnings.filterwarnings("ignore", message=".*n_steps.*is ignored")
+            super()._setup_model()
+        self._create_aliases()
+        self._episode_noise = None
+
+    def _create_aliases(self) -> None:
+        self.actor = self.policy.actor
+        self.actor_target = self.policy.actor_target
+        self.critic = self.policy.critic
+        self.critic_target = self.policy.critic_target
+        self.view = self.policy.view
+
+    @classmethod
+    def load(cls, path, env: GymEnv | None = None, device: th.device | str = "auto",
+             custom_objects: dict[str, Any] | None = None, print_system_info: bool = False,
+             force_reset: bool = True, **kwargs: Any):
+        """Load a model; with ``env``, refuse one it does not fit, saying what differs.
+
+        A model trained at one N runs (and continues training) at another N, and with
+        fewer tasks than its ``max_tasks``.
+        """
+        if env is not None:
+            metadata = read_metadata(path if str(path).endswith(".zip") else f"{path}.zip")
+            if metadata is not None:
+                check_compatible(metadata, swarm_config_of(env))
+        return super().load(path, env=env, device=device, custom_objects=custom_objects,
+                            print_system_info=print_system_info, force_reset=force_reset, **kwargs)
+
+    # ------------------------------------------------------------------ acting
+    def _sample_action(self, learning_starts: int, action_noise=None,
+                       n_envs: int = 1) -> tuple[np.ndarray, np.ndarray]:
+        """Scores for every robot: uniform during warm-up, then the actor's scores plus
+        Gaussian noise, with an ``exploration_epsilon`` chance of uniform scores."""
+        shape = (n_envs, self.action_space.shape[0])
+        uniform = np.random.uniform(-1.0, 1.0, shape).astype(np.float32)
+        if self.num_timesteps < learning_starts:
+            return uniform, uniform
+        scores, _ = self.predict(self._last_obs, deterministic=True)
+        if self._episode_noise is None or self._episode_noise.shape != shape:
+            self._episode_noise = self.episode_noise_sigma * np.random.randn(*shape)
+        starts = np.asarray(self._last_episode_starts, dtype=bool)
+        if starts.any():
+            self._episode_noise[starts] = self.episode_noise_sigma * np.random.randn(
+                int(starts.sum()), shape[1])
+        noise = self._episode_noise + self.exploration_sigma * np.random.randn(*shape)
+        noisy = np.clip(scores + noise, -1.0, 1.0)
+        explore = np.random.random(n_envs) < self.exploration_epsilon
+        actions = np.where(explore[:, None], uniform, noisy).astype(np.float32)
+        return actions, actions
+
+    # ------------------------------------------------------------------ training
+    def _effective_actions(self, obs: th.Tensor, scores: th.Tensor) -> th.Tensor:
+        """(B, N) task each robot acts on: its argmax over valid tasks if free, else its target."""
+        choice = scores.masked_fill(~self.view.valid_tasks(obs), -float("inf")).argmax(-1)
+        return th.where(self.view.free(obs), choice, self.view.own_target(obs))
+
+    def train(self, gradient_steps: int, batch_size: int = 64) -> None:
+        """Algorithm 1: critic on the Bellman target of eq. 18, actor through the critic."""
+        self.policy.set_training_mode(True)
+        self._update_learning_rate([self.critic.optimizer])
+        critic_losses, actor_losses, q_values = [], [], []
+        for _ in range(gradient_steps):
+            self._n_updates += 1
+            data: JointSamples = self.replay_buffer.sample(batch_size)
+            obs, next_obs = data.observations, data.next_observations
+            t = self.view.max_tasks
+            free = self.view.free(obs).float()
+            actions = self._effective_actions(obs, data.actions)
+            actions_onehot = F.one_hot(actions, t).float()
+            with th.no_grad():
+                next_free = self.view.free(next_obs)
+                next_actions = self._effective_actions(next_obs, self.actor_target(next_obs))
+                next_distances = self.critic_target.geometry(next_obs)
+                next_context = self.critic_target.context(next_obs, next_actions, next_distances)
+                next_q = self.critic_target(next_obs, F.one_hot(next_actions, t).float(), next_context)
+                # a robot that binds earns nothing more: its own episode ends there
+                continues = next_free.float() * (1.0 - data.terminated[:, None])
+                target_q = data.rewards + data.discounts[:, None] * continues * next_q
+            distances = self.critic.geometry(obs)
+            context = self.critic.context(obs, actions, distances)
+            q = self.critic(obs, actions_onehot, context)
+            td = q - target_q
+            weights = data.weights[:, None] * free
+            critic_loss = (weights * td.pow(2)).sum() / free.sum().clamp_min(1.0)
+            self.critic.optimizer.zero_grad()
+            critic_loss.backward()
+            th.nn.utils.clip_grad_norm_(self.critic.parameters(), self.max_grad_norm)
+            self.critic.optimizer.step()
+            critic_losses.append(critic_loss.item())
+            q_values.append((q * free).sum().item() / max(free.sum().item(), 1.0))
+            if self.prioritized_replay:
+                step_td = (td.abs() * free).sum(1) / free.sum(1).clamp_min(1.0)
+                self.replay_buffer.update_priorities(data.indices, step_td.detach().cpu().numpy())
+
+            if self._n_updates % self.policy_delay == 0:
+                logits = self.actor.logits(obs)
+                own = F.gumbel_softmax(logits, tau=self.gumbel_temperature, hard=True)
+                own_actions = own.argmax(-1)
+                row_actions = th.where(free > 0, own_actions, actions)
+                own_onehot = th.where(free[..., None] > 0, own, actions_onehot)
+                context = self.critic.context(obs, actions, distances, row_actions, own_onehot)
+                actor_q = self.critic(obs, own_onehot, context)
+                finite_logits = logits.masked_fill(~th.isfinite(logits), 0.0)
+                actor_loss = -(actor_q * free).sum() / free.sum().clamp_min(1.0) \
+                    + self.logit_regularization * finite_logits.pow(2).mean()
+                self.actor.optimizer.zero_grad()
+                actor_loss.backward()
+                th.nn.utils.clip_grad_norm_(self.actor.parameters(), self.max_grad_norm)
+                self.actor.optimizer.step()
+                actor_losses.append(actor_loss.item())
+                polyak_update(self.critic.parameters(), self.critic_target.parameters(), self.tau)
+                polyak_update(self.actor.parameters(), self.actor_target.parameters(), self.tau)
+
+        self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
+        self.logger.record("train/critic_loss", float(np.mean(critic_losses)))
+        self.logger.record("train/q_value", float(np.mean(q_values)))
+        if actor_losses:
+            self.logger.record("train/actor_loss", float(np.mean(actor_losses)))
+
+    def learn(self: SelfLIA_MADDPG, total_timesteps: int, callback: MaybeCallback = None,
+              log_interval: int = 4, tb_log_name: str = "LIA_MADDPG",
+              reset_num_timesteps: bool = True, progress_bar: bool = False) -> SelfLIA_MADDPG:
+        return super().learn(total_timesteps=total_timesteps, callback=callback,
+                             log_interval=log_interval, tb_log_name=tb_log_name,
+                             reset_num_timesteps=reset_num_timesteps, progress_bar=progress_bar)
+
+    # ------------------------------------------------------------------ save / load
+    def _excluded_save_params(self) -> list[str]:
+        return [*super()._excluded_save_params(), "actor", "critic", "actor_target",
+                "critic_target", "view", "_episode_noise"]
+
+    def _get_torch_save_params(self) -> tuple[list[str], list[str]]:
+        return ["policy", "actor.optimizer", "critic.optimizer"], []

@@ -1,0 +1,302 @@
+"""Actor, LIA critic and policy of LIA_MADDPG (paper section 3, DESIGN §4)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import torch as th
+from gymnasium import spaces
+from stable_baselines3.common.policies import BasePolicy
+from stable_baselines3.common.type_aliases import Schedule
+from torch import nn
+
+from sb3_swarm.lia import aggregate, lia_weights, mean_weights, pairwise_distances, related_set
+
+CRITIC_INPUTS = ("lia", "global_mean", "joint", "none")
+TASK_FEATURES = 10  # per-task block of observation layout v1
+PER_TASK_INPUT = 6 + TASK_FEATURES + 2
+
+
+class ObservationView:
+    """Named views of layout-v1 observations (..., obs_dim), for ``max_tasks`` and ``alpha``."""
+
+    def __init__(self, max_tasks: int, alpha: int) -> None:
+        self.max_tasks, self.alpha = max_tasks, alpha
+        self.tasks_start = 6 + max_tasks
+        self.neighbors_start = self.tasks_start + max_tasks * TASK_FEATURES
+
+    def positions(self, obs: th.Tensor) -> th.Tensor:
+        return obs[..., 0:2]
+
+    def free(self, obs: th.Tensor) -> th.Tensor:
+        return obs[..., 5] > 0.5
+
+    def own_target(self, obs: th.Tensor) -> th.Tensor:
+        """Index of the robot's current target (0 if it has none yet)."""
+        return obs[..., 6:6 + self.max_tasks].argmax(-1)
+
+    def tasks(self, obs: th.Tensor) -> th.Tensor:
+        stop = self.neighbors_start
+        return obs[..., self.tasks_start:stop].unflatten(-1, (self.max_tasks, TASK_FEATURES))
+
+    def valid_tasks(self, obs: th.Tensor) -> th.Tensor:
+        return self.tasks(obs)[..., -1] > 0.5
+
+    def per_task(self, obs: th.Tensor) -> th.Tensor:
+        """(..., max_tasks, 18): self block, task block, is-my-target, neighbours' share on it."""
+        t = self.max_tasks
+        self_block = obs[..., None, 0:6].expand(*obs.shape[:-1], t, 6)
+        is_target = obs[..., 6:6 + t, None]
+        if self.alpha > 0:
+            width = 4 + t + 2
+            neigh = obs[..., self.neighbors_start:self.neighbors_start + self.alpha * width]
+            neigh = neigh.unflatten(-1, (self.alpha, width))
+            share = neigh[..., 4:4 + t].sum(-2)[..., None] / self.alpha
+        else:
+            share = th.zeros_like(is_target)
+        return th.cat([self_block, self.tasks(obs), is_target, share], dim=-1)
+
+
+class ResidualMLP(nn.Module):
+    """``in -> hidden`` then residual blocks ``x + act(norm(W x))``, then ``hidden -> out``.
+
+    Parameters
+    ----------
+    normalization
+        ``"layer"`` (LayerNorm, default: joint batches are strongly correlated) or
+        ``"batch"`` (the paper's BatchNorm).
+    """
+
+    def __init__(self, in_dim: int, out_dim: int, hidden: int = 128, n_hidden: int = 2,
+                 normalization: str = "layer") -> None:
+        super().__init__()
+        if normalization not in ("layer", "batch"):
+            raise ValueError(f"normalization={normalization!r}: must be 'layer' or 'batch'")
+        norm = (lambda: nn.LayerNorm(hidden)) if normalization == "layer" else \
+            (lambda: nn.BatchNorm1d(hidden))
+        self.inp = nn.Linear(in_dim, hidden)
+        self.norms = nn.ModuleList([norm() for _ in range(n_hidden)])
+        self.layers = nn.ModuleList([nn.Linear(hidden, hidden) for _ in range(n_hidden - 1)])
+        self.out = nn.Linear(hidden, out_dim)
+
+    def _norm(self, index: int, x: th.Tensor) -> th.Tensor:
+        norm = self.norms[index]
+        if isinstance(norm, nn.BatchNorm1d):
+            return norm(x.reshape(-1, x.shape[-1])).reshape(x.shape)
+        return norm(x)
+
+    def forward(self, x: th.Tensor) -> th.Tensor:
+        h = th.relu(self._norm(0, self.inp(x)))
+        for index, layer in enumerate(self.layers, start=1):
+            h = h + th.relu(self._norm(index, layer(h)))
+        return self.out(h)
+
+
+class SwarmActor(nn.Module):
+    """The shared actor mu(o_i): one score per task slot, argmax over valid tasks is the choice.
+
+    ``arch="per_task"`` scores every task with one shared network on that task's features
+    (the same weights for every slot, so it transfers across ``M``); ``arch="mlp"`` is the
+    paper's flat network on the whole observation.
+    """
+
+    def __init__(self, view: ObservationView, obs_dim: int, hidden: int, n_hidden: int,
+                 normalization: str, arch: str) -> None:
+        super().__init__()
+        if arch not in ("per_task", "mlp"):
+            raise ValueError(f"actor_arch={arch!r}: must be 'per_task' or 'mlp'")
+        self.view, self.arch = view, arch
+        in_dim, out_dim = (PER_TASK_INPUT, 1) if arch == "per_task" else (obs_dim, view.max_tasks)
+        self.net = ResidualMLP(in_dim, out_dim, hidden, n_hidden, normalization)
+
+    def logits(self, obs: th.Tensor) -> th.Tensor:
+        """(..., max_tasks) logits, ``-inf`` on padded task slots."""
+        if self.arch == "per_task":
+            raw = self.net(self.view.per_task(obs))[..., 0]
+        else:
+            raw = self.net(obs)
+        return raw.masked_fill(~self.view.valid_tasks(obs), float("-inf"))
+
+    def forward(self, obs: th.Tensor) -> th.Tensor:
+        """Scores in [-1, 1] (tanh of the logits; padded slots -1)."""
+        return th.tanh(self.logits(obs))
+
+
+class LIACritic(nn.Module):
+    """The shared critic G(o_i, a_i, phi_i(o), phi_i(a)) with a switchable context.
+
+    ``critic_input``: ``"lia"`` (eq. 14-16 over the related set), ``"global_mean"``
+    (uniform mean of all other robots), ``"joint"`` (plain MADDPG: an embedding of every
+    robot's observation and action, for a fixed ``n_robots``), ``"none"`` (independent).
+    The critic also sees the features of the task that ``a_i`` picks.
+    """
+
+    def __init__(self, view: ObservationView, obs_dim: int, hidden: int, n_hidden: int,
+                 normalization: str, critic_input: str, lia_alpha: int, lia_beta: float,
+                 min_distance: float, n_robots: int | None) -> None:
+        super().__init__()
+        if critic_input not in CRITIC_INPUTS:
+            raise ValueError(f"critic_input={critic_input!r}: must be one of {CRITIC_INPUTS}")
+        if critic_input == "joint" and not n_robots:
+            raise ValueError("critic_input='joint' needs a fixed n_robots")
+        self.view, self.critic_input = view, critic_input
+        self.lia_alpha, self.lia_beta, self.min_distance = lia_alpha, lia_beta, min_distance
+        self.n_robots = n_robots
+        t = view.max_tasks
+        if critic_input in ("lia", "global_mean"):
+            context_dim = obs_dim + t
+        elif critic_input == "joint":
+            context_dim = hidden
+            self.joint_embed = nn.Linear(n_robots * (obs_dim + t), hidden)
+        else:
+            context_dim = 0
+        self.q_net = ResidualMLP(obs_dim + t + PER_TASK_INPUT - 6 + context_dim, 1, hidden,
+                                 n_hidden, normalization)
+
+    def geometry(self, obs: th.Tensor) -> th.Tensor | None:
+        """Pairwise distances of a batch of swarm steps (B, N, obs_dim), computed once per batch."""
+        if self.critic_input != "lia":
+            return None
+        return pairwise_distances(self.view.positions(obs))
+
+    def context(self, obs: th.Tensor, actions: th.Tensor, distances: th.Tensor | None,
+                row_actions: th.Tensor | None = None,
+                row_onehot: th.Tensor | None = None) -> th.Tensor | None:
+        """(B, N, C) context of every robot from the joint swarm data.
+
+        Parameters
+        ----------
+        obs
+            (B, N, obs_dim) observations.
+        actions
+            (B, N) effective (stored) task index of every robot.
+        distances
+            From :meth:`geometry`.
+        row_actions, row_onehot
+            Robot i's own replacement action (index and differentiable one-hot), for the
+            actor update; the others keep ``actions``.
+        """
+        mode = self.critic_input
+        if mode == "none":
+            return None
+        t = self.view.max_tasks
+        onehot = nn.functional.one_hot(actions, t).to(obs.dtype)
+        if mode == "joint":
+            batch, n = actions.shape
+            if n != self.n_robots:
+                raise ValueError(f"joint critic built for {self.n_robots} robots, got {n}")
+            joint = th.cat([obs, onehot], dim=-1).reshape(batch, -1)
+            embedding = self.joint_embed(joint)[:, None, :].expand(batch, n, -1)
+            if row_onehot is None:
+                return embedding
+            weight = self.joint_embed.weight.view(-1, n, obs.shape[-1] + t)[:, :, obs.shape[-1]:]
+            delta = th.einsum("hnt,bnt->bnh", weight, row_onehot - onehot)
+            return embedding + delta
+        values = th.cat([obs, onehot], dim=-1)
+        if mode == "global_mean":
+            weights = mean_weights(obs.shape[0], obs.shape[1], obs.device)
+        else:
+            mask = related_set(distances, actions, self.lia_alpha, row_actions)
+            weights = lia_weights(distances, mask, self.lia_beta, self.min_distance)
+        return aggregate(weights, values)
+
+    def forward(self, obs: th.Tensor, action_onehot: th.Tensor,
+                context: th.Tensor | None) -> th.Tensor:
+        """(B, N) Q-values of robot i taking ``action_onehot`` (one-hot or straight-through)."""
+        chosen = (self.view.per_task(obs)[..., 6:] * action_onehot[..., None]).sum(-2)
+        parts = [obs, action_onehot, chosen] + ([context] if context is not None else [])
+        return self.q_net(th.cat(parts, dim=-1))[..., 0]
+
+
+class LIAPolicy(BasePolicy):
+    """Actor, critic and their targets for LIA_MADDPG.
+
+    Parameters
+    ----------
+    observation_space, action_space
+        Per-robot spaces (layout v1 observations, ``Box(-1, 1, (max_tasks,))`` scores).
+    lr_schedule
+        Critic learning-rate schedule.
+    max_tasks, obs_alpha
+        Observation fields of the swarm (set by the algorithm from the env).
+    actor_learning_rate
+        Actor learning rate (the paper: 2e-3).
+    hidden, n_hidden
+        Width and depth of actor and critic (the paper: 2 x 128).
+    actor_hidden
+        Width of the actor; ``None``: 64 for the ``per_task`` actor (it runs once per task
+        slot, so it costs ``max_tasks`` times a flat one), ``hidden`` for ``mlp``.
+    normalization
+        ``"layer"`` or ``"batch"``.
+    actor_arch
+        ``"per_task"`` or ``"mlp"``.
+    critic_input, lia_alpha, lia_beta, min_distance
+        Critic context and the LIA parameters (eq. 16).
+    n_robots
+        Swarm size, needed only by the ``joint`` critic.
+    """
+
+    def __init__(self, observation_space: spaces.Box, action_space: spaces.Box,
+                 lr_schedule: Schedule, max_tasks: int, obs_alpha: int,
+                 actor_learning_rate: float = 2e-3, hidden: int = 128, n_hidden: int = 2,
+                 actor_hidden: int | None = None, normalization: str = "layer", actor_arch: str = "per_task",
+                 critic_input: str = "lia", lia_alpha: int = 10, lia_beta: float = -1.0,
+                 min_distance: float = 1e-3, n_robots: int | None = None,
+                 optimizer_class: type[th.optim.Optimizer] = th.optim.Adam,
+                 optimizer_kwargs: dict[str, Any] | None = None) -> None:
+        super().__init__(observation_space, action_space, optimizer_class=optimizer_class,
+                         optimizer_kwargs=optimizer_kwargs, squash_output=True)
+        self.max_tasks, self.obs_alpha = max_tasks, obs_alpha
+        self.actor_learning_rate = actor_learning_rate
+        self.hidden, self.n_hidden, self.normalization = hidden, n_hidden, normalization
+        self.actor_hidden = actor_hidden
+        self.actor_arch, self.critic_input = actor_arch, critic_input
+        self.lia_alpha, self.lia_beta, self.min_distance = lia_alpha, lia_beta, min_distance
+        self.n_robots = n_robots if critic_input == "joint" else None
+        self.view = ObservationView(max_tasks, obs_alpha)
+        obs_dim = observation_space.shape[0]
+        self.actor = self._make_actor(obs_dim)
+        self.actor_target = self._make_actor(obs_dim)
+        self.actor_target.load_state_dict(self.actor.state_dict())
+        self.critic = self._make_critic(obs_dim)
+        self.critic_target = self._make_critic(obs_dim)
+        self.critic_target.load_state_dict(self.critic.state_dict())
+        self.actor_target.train(False)
+        self.critic_target.train(False)
+        self.actor.optimizer = optimizer_class(self.actor.parameters(), lr=actor_learning_rate,
+                                               **self.optimizer_kwargs)
+        self.critic.optimizer = optimizer_class(self.critic.parameters(), lr=lr_schedule(1),
+                                                **self.optimizer_kwargs)
+
+    def _make_actor(self, obs_dim: int) -> SwarmActor:
+        width = self.actor_hidden or (64 if self.actor_arch == "per_task" else self.hidden)
+        return SwarmActor(self.view, obs_dim, width, self.n_hidden, self.normalization,
+                          self.actor_arch)
+
+    def _make_critic(self, obs_dim: int) -> LIACritic:
+        return LIACritic(self.view, obs_dim, self.hidden, self.n_hidden, self.normalization,
+                         self.critic_input, self.lia_alpha, self.lia_beta, self.min_distance,
+                         self.n_robots)
+
+    def _get_constructor_parameters(self) -> dict[str, Any]:
+        data = super()._get_constructor_parameters()
+        data.update(max_tasks=self.max_tasks, obs_alpha=self.obs_alpha,
+                    actor_learning_rate=self.actor_learning_rate, hidden=self.hidden,
+                    n_hidden=self.n_hidden, actor_hidden=self.actor_hidden, normalization=self.normalization,
+                    actor_arch=self.actor_arch, critic_input=self.critic_input,
+                    lia_alpha=self.lia_alpha, lia_beta=self.lia_beta,
+                    min_distance=self.min_distance, n_robots=self.n_robots,
+                    lr_schedule=self._dummy_schedule, optimizer_class=self.optimizer_class,
+                    optimizer_kwargs=self.optimizer_kwargs)
+        return data
+
+    def _predict(self, observation: th.Tensor, deterministic: bool = False) -> th.Tensor:
+        return self.actor(observation)
+
+    def set_training_mode(self, mode: bool) -> None:
+        self.actor.train(mode)
+        self.critic.train(mode)
+        self.training = mode
+
+
+MlpPolicy = LIAPolicy
