@@ -3,5 +3,6 @@
 from __future__ import annotations
 
 from sb3_swarm.lia_maddpg import LIA_MADDPG
+from sb3_swarm.mappo import LIA_MAPPO, MAPPO
 
-PROJECT_ALGORITHMS: dict[str, type] = {"lia_maddpg": LIA_MADDPG}
+PROJECT_ALGORITHMS: dict[str, type] = {"lia_maddpg": LIA_MADDPG, "mappo": MAPPO, "lia_mappo": LIA_MAPPO}

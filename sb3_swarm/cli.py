@@ -41,9 +41,33 @@ def cmd_evaluate(args: argparse.Namespace) -> None:
         print(f"wrote {args.out}/scenarios.csv, summary.csv, summary.md")
 
 
+def cmd_train(args: argparse.Namespace) -> int:
+    from sb3_swarm.train import main as train_main
+
+    return train_main(args.args)
+
+
+def cmd_quickstart(args: argparse.Namespace) -> int:
+    from sb3_swarm.quickstart import main as quickstart_main
+
+    return quickstart_main(args.args)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="sb3-swarm", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
+
+    # `train` and `quickstart` parse their own flags (sb3_swarm.train / sb3_swarm.quickstart,
+    # also run as `python -m ...`): a prefix character that never occurs hands every argument,
+    # `--help` included, through unparsed.
+    for name, func, text in (
+            ("quickstart", cmd_quickstart, "train LIA_MADDPG on N30-M5 and report it against the "
+                                           "heuristics (summary.md, plot, GIF)"),
+            ("train", cmd_train, "train any algorithm with rl_zoo3 (yaml hyperparameters, "
+                                 "checkpoints, --resume, -optimize)")):
+        delegated = sub.add_parser(name, help=text, add_help=False, prefix_chars="\x01")
+        delegated.add_argument("args", nargs=argparse.REMAINDER)
+        delegated.set_defaults(func=func)
 
     evaluate = sub.add_parser("evaluate", help="evaluate methods on held-out scenarios")
     evaluate.add_argument("--env", default="N60-M10", help="preset, e.g. N60-M10")
@@ -62,7 +86,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; every failure is one line on stderr and exit status 2."""
     parser = build_parser()
     args = parser.parse_args(argv)
-    func: Callable[[argparse.Namespace], None] = args.func
+    func: Callable[[argparse.Namespace], int | None] = args.func
+    if func in (cmd_train, cmd_quickstart):  # they report their own errors, in one line
+        return func(args)
     try:
         func(args)
     except KeyboardInterrupt:

@@ -30,6 +30,7 @@ Rates are medians over repeats (for MPE: the median over its timed steps), timed
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import os
 import platform
 import time
@@ -179,9 +180,12 @@ def bench_mpe(n_robots: int, steps: int, budget_s: float, seed: int = 0) -> tupl
     return n_robots / per_step, 1e3 * per_step, len(times)
 
 
-def bench_pettingzoo(n_robots: int, steps: int, repeats: int, mpe: tuple[float, float, int] | None,
+def bench_pettingzoo(n_robots: int, steps: int, repeats: int, mpe: tuple[float, float, int] | str,
                      seed: int = 0) -> list[dict[str, Any]]:
-    """Robot-steps/s of the ParallelEnv (lean and full infos) against MPE at the same N."""
+    """Robot-steps/s of the ParallelEnv (lean and full infos) against MPE at the same N.
+
+    ``mpe`` is the result of :func:`bench_mpe`, or the reason it was skipped.
+    """
     episodes = _record_parallel_episodes(n_robots, steps, seed)
     rows = []
     for info_level in ("lean", "full"):
@@ -189,9 +193,9 @@ def bench_pettingzoo(n_robots: int, steps: int, repeats: int, mpe: tuple[float, 
                            info_level=info_level)
         rate, ms = _median_rate(n_robots, _replay_parallel(env, episodes, repeats))
         at = n_robots == PETTINGZOO_AT
-        if mpe is None:
+        if isinstance(mpe, str):
             rows.append(_row("pettingzoo", info_level, n_robots, rate, ms, steps=steps * repeats,
-                             reference="mpe2 simple_spread_v3: skipped (too slow at this N)"))
+                             reference=f"mpe2 simple_spread_v3: skipped ({mpe})"))
             continue
         mpe_rate, mpe_ms, mpe_steps = mpe
         rows.append(_row("pettingzoo", info_level, n_robots, rate, ms, steps=steps * repeats,
@@ -363,7 +367,12 @@ def run_env_benchmark(sizes: Sequence[int] = (30, 300, 1000), steps: int | None 
     budget = mpe_budget_s if mpe_budget_s is not None else (0.5 if quick else 6.0)
     rows: list[dict[str, Any]] = []
     for n in sizes:
-        mpe = bench_mpe(n, steps, budget, seed) if n <= mpe_max_robots else None
+        if importlib.util.find_spec("mpe2") is None:
+            mpe: tuple[float, float, int] | str = "mpe2 is not installed: pip install mpe2"
+        elif n > mpe_max_robots:
+            mpe = f"too slow above N={mpe_max_robots}"
+        else:
+            mpe = bench_mpe(n, steps, budget, seed)
         size_rows = [bench_world(n, steps, repeats, seed),
                      *bench_pettingzoo(n, steps, repeats, mpe, seed),
                      *bench_vec_env(n, steps, repeats, seed)]

@@ -10,17 +10,16 @@ from gymnasium.utils import EzPickle
 from pettingzoo import ParallelEnv
 from pettingzoo.utils import parallel_to_aec, wrappers
 
+from sb3_swarm.envs.backends import check_backend, make_world
 from sb3_swarm.envs.config import SwarmConfig, make_config
 from sb3_swarm.envs.render import render_frame
 from sb3_swarm.envs.world import (
     OBS_LAYOUT_VERSION,
-    SwarmWorld,
     WorldSnapshot,
     observation_layout,
 )
 
 INFO_LEVELS = ("full", "lean")
-BACKENDS = ("numpy", "pybullet")
 
 
 class SwarmTaskAllocationEnv(ParallelEnv, EzPickle):
@@ -55,12 +54,12 @@ class SwarmTaskAllocationEnv(ParallelEnv, EzPickle):
         EzPickle.__init__(self, config=config, preset=preset, render_mode=render_mode,
                           info_level=info_level, backend=backend, accel_limit=accel_limit,
                           collisions=collisions, **fields)
-        if not isinstance(backend, str) or backend not in BACKENDS:
-            raise ValueError(f"backend={backend!r}: must be one of {BACKENDS}")
+        check_backend(backend)
         if backend == "numpy" and (accel_limit is not None or collisions):
             raise ValueError("accel_limit and collisions need backend='pybullet'")
         self.backend = backend
-        self._world_kwargs = {"accel_limit": accel_limit, "collisions": collisions}
+        self._world_kwargs = ({"accel_limit": accel_limit, "collisions": collisions}
+                              if backend == "pybullet" else {})
         if config is None:
             config = make_config(preset=preset, **fields)
         elif preset is not None or fields:
@@ -81,12 +80,7 @@ class SwarmTaskAllocationEnv(ParallelEnv, EzPickle):
         self.config = config
         if getattr(self, "world", None) is not None and hasattr(self.world, "close"):
             self.world.close()
-        if self.backend == "pybullet":
-            from sb3_swarm.envs.pybullet_world import PyBulletSwarmWorld
-
-            self.world = PyBulletSwarmWorld(config, **self._world_kwargs)
-        else:
-            self.world = SwarmWorld(config)
+        self.world = make_world(config, self.backend, **self._world_kwargs)
         t = config.max_tasks
         self._obs_space = gymnasium.spaces.Box(-2.0, 2.0, (self.world.obs_size,), np.float32)
         if config.action_type == "discrete":

@@ -359,33 +359,32 @@ class SwarmWorld:
             return self._neighbors_cache
         cfg, n = self.config, self.n_robots
         alpha = cfg.alpha
-        indices = distances = None
         k = min(alpha + 1, n)
-        if alpha > 0 and n > 1:
-            if n <= 64:  # brute force beats the k-d tree here
-                x, y = self.robot_pos[:, 0], self.robot_pos[:, 1]
-                dx, dy = x[:, None] - x, y[:, None] - y
-                dist_all = np.sqrt(dx * dx + dy * dy)
-                idx = np.argpartition(dist_all, k - 1, axis=1)[:, :k] if k < n else \
-                    np.broadcast_to(self._arange, (n, n)).copy()
-                dist = dist_all[self._arange[:, None], idx]
-            else:
-                dist, idx = cKDTree(self.robot_pos).query(self.robot_pos, k=k)
-            idx, dist = self._order_neighbors(idx, dist, alpha)
-            valid = np.isfinite(dist)
-            if cfg.perception_radius is not None:
-                valid &= dist <= cfg.perception_radius
-            width = idx.shape[1]
-            if width == alpha and valid.all():
-                indices = np.ascontiguousarray(idx, dtype=np.int64)
-                distances = np.ascontiguousarray(dist, dtype=np.float64)
-            else:
-                indices = np.full((n, alpha), -1, dtype=np.int64)
-                distances = np.full((n, alpha), np.inf)
-                indices[:, :width] = np.where(valid, idx, -1)
-                distances[:, :width] = np.where(valid, dist, np.inf)
-        if indices is None:
-            indices, distances = np.full((n, alpha), -1, dtype=np.int64), np.full((n, alpha), np.inf)
+        if alpha == 0 or n == 1:
+            self._neighbors_cache = (np.full((n, alpha), -1, dtype=np.int64), np.full((n, alpha), np.inf))
+            return self._neighbors_cache
+        if n <= 64:  # brute force beats the k-d tree here
+            x, y = self.robot_pos[:, 0], self.robot_pos[:, 1]
+            dx, dy = x[:, None] - x, y[:, None] - y
+            dist_all = np.sqrt(dx * dx + dy * dy)
+            idx = np.argpartition(dist_all, k - 1, axis=1)[:, :k] if k < n else \
+                np.broadcast_to(self._arange, (n, n)).copy()
+            dist = dist_all[self._arange[:, None], idx]
+        else:
+            dist, idx = cKDTree(self.robot_pos).query(self.robot_pos, k=k)
+        idx, dist = self._order_neighbors(idx, dist, alpha)
+        valid = np.isfinite(dist)
+        if cfg.perception_radius is not None:
+            valid &= dist <= cfg.perception_radius
+        width = idx.shape[1]
+        if width == alpha and valid.all():
+            indices = np.ascontiguousarray(idx, dtype=np.int64)
+            distances = np.ascontiguousarray(dist, dtype=np.float64)
+        else:
+            indices = np.full((n, alpha), -1, dtype=np.int64)
+            distances = np.full((n, alpha), np.inf)
+            indices[:, :width] = np.where(valid, idx, -1)
+            distances[:, :width] = np.where(valid, dist, np.inf)
         self._neighbors_cache = (indices, distances)
         return self._neighbors_cache
 
@@ -410,9 +409,9 @@ class SwarmWorld:
         The returned array is reused by the next call; copy it to keep it.
 
         Every feature is computed in float64 and rounded to float32 once, when it is
-        written. Robot-task features are computed on (feature, M, N) arrays and neighbour
-        features on (feature, N, alpha) arrays: a few large numpy calls, none of them
-        broadcasting over a trailing axis of length 2 (slow in numpy).
+        written. Robot-task features are computed on (M, N) arrays and neighbour features
+        on (feature, alpha, N) arrays, so that no numpy call broadcasts over a short
+        trailing axis (the original (N, M, 2) layout was slow).
         """
         self._require_reset()
         cfg, n, m, t = self.config, self.n_robots, self.n_tasks, self.config.max_tasks
@@ -432,14 +431,16 @@ class SwarmWorld:
         nf = len(TASK_FEATURES)
         tasks_t = obs[:, start:start + t * nf].reshape(n, t, nf)[:, :m].transpose(2, 1, 0)
         task_pos, task_heading = self.task_pos, self.task_heading
-        rel = (task_pos.T[:, :, None] - pos.T[:, None, :]) / size
-        tasks_t[0:2] = rel
-        task_vel = self.task_speed * np.array((np.cos(task_heading), np.sin(task_heading)))
-        tasks_t[2:4] = (task_vel[:, :, None] - vel.T[:, None, :]) / SPEED_SCALE
+        rel_x = (task_pos[:, 0, None] - pos[:, 0]) / size
+        rel_y = (task_pos[:, 1, None] - pos[:, 1]) / size
+        tasks_t[0] = rel_x
+        tasks_t[1] = rel_y
+        tasks_t[2] = ((self.task_speed * np.cos(task_heading))[:, None] - vel[:, 0]) / SPEED_SCALE
+        tasks_t[3] = ((self.task_speed * np.sin(task_heading))[:, None] - vel[:, 1]) / SPEED_SCALE
         dheading = task_heading[:, None] - heading
         tasks_t[4] = np.cos(dheading)
         tasks_t[5] = np.sin(dheading)
-        tasks_t[6] = np.sqrt(rel[0] * rel[0] + rel[1] * rel[1])
+        tasks_t[6] = np.sqrt(rel_x * rel_x + rel_y * rel_y)
         tasks_t[7] = (self.task_bound / self.capacity)[:, None]
         tasks_t[8] = self.reward.T
         tasks_t[9] = 1.0

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from sb3_swarm.envs.backends import check_backend, make_world
 from sb3_swarm.envs.config import SwarmConfig
 from sb3_swarm.envs.world import SwarmWorld
 from sb3_swarm.evaluation.methods import resolve_method
@@ -47,6 +48,7 @@ def scenario_bounds(config: SwarmConfig, seeds: list[int]) -> np.ndarray:
 
 def evaluate_methods(methods: list, config: SwarmConfig, n_scenarios: int = 100,
                      first_seed: int = HELD_OUT_FIRST_SEED, progress: bool = False,
+                     backend: str = "numpy", world_kwargs: dict | None = None,
                      ) -> tuple[list[dict], list[dict]]:
     """Evaluate methods on the same scenarios; return ``(scenario_rows, summary_rows)``.
 
@@ -60,11 +62,17 @@ def evaluate_methods(methods: list, config: SwarmConfig, n_scenarios: int = 100,
         The scale to evaluate at; models run with their own observation fields.
     n_scenarios, first_seed
         Scenario seeds ``first_seed ... first_seed + n_scenarios - 1``.
+    backend, world_kwargs
+        ``"numpy"`` or ``"pybullet"`` (physics-integrated motion; ``world_kwargs`` such as
+        ``accel_limit`` and ``collisions`` go to it). U* always comes from the scenario itself.
     """
     if not isinstance(n_scenarios, (int, np.integer)) or n_scenarios < 1:
         raise ValueError(f"n_scenarios={n_scenarios!r}: must be an integer >= 1")
     if not methods:
         raise ValueError("no methods to evaluate")
+    check_backend(backend)
+    world_kwargs = world_kwargs or {}
+    make = lambda run_config: make_world(run_config, backend, **world_kwargs)
     resolved = []
     for method in methods:
         name, policy = method if isinstance(method, tuple) else (method, None)
@@ -72,13 +80,13 @@ def evaluate_methods(methods: list, config: SwarmConfig, n_scenarios: int = 100,
             policy, run_config = resolve_method(name, config)
         else:
             run_config = config
-        resolved.append((name, policy, SwarmWorld(run_config)))
+        resolved.append((name, policy, make(run_config)))
     names = [name for name, _, _ in resolved]
     if len(set(names)) != len(names):
         raise ValueError(f"methods given twice: {names}")
     if "greedy" not in names:
         policy, run_config = resolve_method("greedy", config)
-        resolved.append(("greedy", policy, SwarmWorld(run_config)))
+        resolved.append(("greedy", policy, make(run_config)))
     seeds = [int(first_seed) + k for k in range(int(n_scenarios))]
     bounds = scenario_bounds(config, seeds)
     rows = []

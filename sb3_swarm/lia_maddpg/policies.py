@@ -14,14 +14,17 @@ from sb3_swarm.lia import aggregate, lia_weights, mean_weights, pairwise_distanc
 
 CRITIC_INPUTS = ("lia", "global_mean", "joint", "none")
 TASK_FEATURES = 10  # per-task block of observation layout v1
-PER_TASK_INPUT = 6 + TASK_FEATURES + 2
+PER_TASK_INPUT = 6 + TASK_FEATURES + 3
+COMPETITION_SCALE = 10.0
+TASK_DISTANCE = 6  # index of the distance / L feature inside a task block
 
 
 class ObservationView:
     """Named views of layout-v1 observations (..., obs_dim), for ``max_tasks`` and ``alpha``."""
 
-    def __init__(self, max_tasks: int, alpha: int) -> None:
+    def __init__(self, max_tasks: int, alpha: int, bind_distance: float = 0.03) -> None:
         self.max_tasks, self.alpha = max_tasks, alpha
+        self.bind_distance = bind_distance
         self.tasks_start = 6 + max_tasks
         self.neighbors_start = self.tasks_start + max_tasks * TASK_FEATURES
 
@@ -42,19 +45,32 @@ class ObservationView:
     def valid_tasks(self, obs: th.Tensor) -> th.Tensor:
         return self.tasks(obs)[..., -1] > 0.5
 
+    def task_distances(self, obs: th.Tensor) -> th.Tensor:
+        """(..., max_tasks) distance / L from the robot to each task slot."""
+        return self.tasks(obs)[..., TASK_DISTANCE]
+
     def per_task(self, obs: th.Tensor) -> th.Tensor:
-        """(..., max_tasks, 18): self block, task block, is-my-target, neighbours' share on it."""
+        """(..., max_tasks, 19): self block, task block, is-my-target, the share of my
+        neighbours whose previous target is the task, and the share of those that are
+        closer to it than I am and not yet bound there (they would take its slots first)."""
         t = self.max_tasks
         self_block = obs[..., None, 0:6].expand(*obs.shape[:-1], t, 6)
         is_target = obs[..., 6:6 + t, None]
+        tasks = self.tasks(obs)
         if self.alpha > 0:
             width = 4 + t + 2
             neigh = obs[..., self.neighbors_start:self.neighbors_start + self.alpha * width]
             neigh = neigh.unflatten(-1, (self.alpha, width))
-            share = neigh[..., 4:4 + t].sum(-2)[..., None] / self.alpha
+            heading = neigh[..., 4:4 + t]  # (..., alpha, T) previous-target one-hot
+            share = heading.sum(-2)[..., None] / self.alpha
+            offset = tasks[..., None, :, 0:2] - neigh[..., :, None, 0:2]  # (..., alpha, T, 2)
+            their_distance = offset.pow(2).sum(-1).sqrt()
+            mine = tasks[..., None, :, TASK_DISTANCE]
+            ahead = heading * (their_distance < mine) * (their_distance > self.bind_distance)
+            closer = ahead.sum(-2)[..., None] / self.alpha
         else:
-            share = th.zeros_like(is_target)
-        return th.cat([self_block, self.tasks(obs), is_target, share], dim=-1)
+            share = closer = th.zeros_like(is_target)
+        return th.cat([self_block, tasks, is_target, share, closer], dim=-1)
 
 
 class ResidualMLP(nn.Module):
@@ -128,12 +144,14 @@ class LIACritic(nn.Module):
     ``critic_input``: ``"lia"`` (eq. 14-16 over the related set), ``"global_mean"``
     (uniform mean of all other robots), ``"joint"`` (plain MADDPG: an embedding of every
     robot's observation and action, for a fixed ``n_robots``), ``"none"`` (independent).
-    The critic also sees the features of the task that ``a_i`` picks.
+    The critic also sees the features of the task that ``a_i`` picks. ``critic_obs="full"``
+    feeds it (and aggregates) whole observations, as the paper; ``"compact"`` only each
+    robot's self block (position, speed, heading, free flag), which learns faster.
     """
 
     def __init__(self, view: ObservationView, obs_dim: int, hidden: int, n_hidden: int,
                  normalization: str, critic_input: str, lia_alpha: int, lia_beta: float,
-                 min_distance: float, n_robots: int | None) -> None:
+                 min_distance: float, n_robots: int | None, critic_obs: str = "full") -> None:
         super().__init__()
         if critic_input not in CRITIC_INPUTS:
             raise ValueError(f"critic_input={critic_input!r}: must be one of {CRITIC_INPUTS}")
@@ -142,8 +160,14 @@ class LIACritic(nn.Module):
         self.view, self.critic_input = view, critic_input
         self.lia_alpha, self.lia_beta, self.min_distance = lia_alpha, lia_beta, min_distance
         self.n_robots = n_robots
+        if critic_obs not in ("full", "compact"):
+            raise ValueError(f"critic_obs={critic_obs!r}: must be 'full' or 'compact'")
+        self.critic_obs = critic_obs
+        obs_dim = obs_dim if critic_obs == "full" else 6
         t = view.max_tasks
-        if critic_input in ("lia", "global_mean"):
+        if critic_input == "lia":
+            context_dim = obs_dim + t + 1
+        elif critic_input == "global_mean":
             context_dim = obs_dim + t
         elif critic_input == "joint":
             context_dim = hidden
@@ -152,6 +176,10 @@ class LIACritic(nn.Module):
             context_dim = 0
         self.q_net = ResidualMLP(obs_dim + t + PER_TASK_INPUT - 6 + context_dim, 1, hidden,
                                  n_hidden, normalization)
+
+    def features(self, obs: th.Tensor) -> th.Tensor:
+        """What the critic reads of a robot's observation (``critic_obs``)."""
+        return obs if self.critic_obs == "full" else obs[..., 0:6]
 
     def geometry(self, obs: th.Tensor) -> th.Tensor | None:
         """Pairwise distances of a batch of swarm steps (B, N, obs_dim), computed once per batch."""
@@ -185,26 +213,43 @@ class LIACritic(nn.Module):
             batch, n = actions.shape
             if n != self.n_robots:
                 raise ValueError(f"joint critic built for {self.n_robots} robots, got {n}")
-            joint = th.cat([obs, onehot], dim=-1).reshape(batch, -1)
+            features = self.features(obs)
+            joint = th.cat([features, onehot], dim=-1).reshape(batch, -1)
             embedding = self.joint_embed(joint)[:, None, :].expand(batch, n, -1)
             if row_onehot is None:
                 return embedding
-            weight = self.joint_embed.weight.view(-1, n, obs.shape[-1] + t)[:, :, obs.shape[-1]:]
+            width = features.shape[-1]
+            weight = self.joint_embed.weight.view(-1, n, width + t)[:, :, width:]
             delta = th.einsum("hnt,bnt->bnh", weight, row_onehot - onehot)
             return embedding + delta
-        values = th.cat([obs, onehot], dim=-1)
+        values = th.cat([self.features(obs), onehot], dim=-1)
         if mode == "global_mean":
             weights = mean_weights(obs.shape[0], obs.shape[1], obs.device)
-        else:
-            mask = related_set(distances, actions, self.lia_alpha, row_actions)
-            weights = lia_weights(distances, mask, self.lia_beta, self.min_distance)
-        return aggregate(weights, values)
+            return aggregate(weights, values)
+        mask = related_set(distances, actions, self.lia_alpha, row_actions)
+        weights = lia_weights(distances, mask, self.lia_beta, self.min_distance)
+        return th.cat([aggregate(weights, values),
+                       self.competition(obs, actions, row_actions)], dim=-1)
+
+    def competition(self, obs: th.Tensor, actions: th.Tensor,
+                    row_actions: th.Tensor | None = None) -> th.Tensor:
+        """(B, N, 1): free robots of the related set that act on i's task and are closer to
+        it than i (they bind first and use its capacity), over ``COMPETITION_SCALE``."""
+        row_actions = actions if row_actions is None else row_actions
+        task_distance = self.view.task_distances(obs)  # (B, N, T)
+        index = row_actions[:, None, :].expand(-1, obs.shape[1], -1)  # [b, k, i] = a_i
+        theirs = task_distance.gather(-1, index).transpose(1, 2)  # [b, i, k] = d(k, a_i)
+        mine = task_distance.gather(-1, row_actions[..., None])  # [b, i, 1]
+        same = row_actions[:, :, None] == actions[:, None, :]
+        free = self.view.free(obs)[:, None, :]
+        ahead = same & free & (theirs < mine)
+        return ahead.sum(-1, keepdim=True).to(obs.dtype) / COMPETITION_SCALE
 
     def forward(self, obs: th.Tensor, action_onehot: th.Tensor,
                 context: th.Tensor | None) -> th.Tensor:
         """(B, N) Q-values of robot i taking ``action_onehot`` (one-hot or straight-through)."""
         chosen = (self.view.per_task(obs)[..., 6:] * action_onehot[..., None]).sum(-2)
-        parts = [obs, action_onehot, chosen] + ([context] if context is not None else [])
+        parts = [self.features(obs), action_onehot, chosen] + ([context] if context is not None else [])
         return self.q_net(th.cat(parts, dim=-1))[..., 0]
 
 
@@ -232,6 +277,8 @@ class LIAPolicy(BasePolicy):
         ``"per_task"`` or ``"mlp"``.
     critic_input, lia_alpha, lia_beta, min_distance
         Critic context and the LIA parameters (eq. 16).
+    critic_obs
+        ``"full"`` (the paper: whole observations) or ``"compact"`` (self blocks only).
     n_robots
         Swarm size, needed only by the ``joint`` critic.
     """
@@ -240,8 +287,8 @@ class LIAPolicy(BasePolicy):
                  lr_schedule: Schedule, max_tasks: int, obs_alpha: int,
                  actor_learning_rate: float = 2e-3, hidden: int = 128, n_hidden: int = 2,
                  actor_hidden: int | None = None, normalization: str = "layer", actor_arch: str = "per_task",
-                 critic_input: str = "lia", lia_alpha: int = 10, lia_beta: float = -1.0,
-                 min_distance: float = 1e-3, n_robots: int | None = None,
+                 critic_input: str = "lia", critic_obs: str = "full", lia_alpha: int = 10,
+                 lia_beta: float = -1.0, min_distance: float = 1e-3, n_robots: int | None = None,
                  optimizer_class: type[th.optim.Optimizer] = th.optim.Adam,
                  optimizer_kwargs: dict[str, Any] | None = None) -> None:
         super().__init__(observation_space, action_space, optimizer_class=optimizer_class,
@@ -250,7 +297,7 @@ class LIAPolicy(BasePolicy):
         self.actor_learning_rate = actor_learning_rate
         self.hidden, self.n_hidden, self.normalization = hidden, n_hidden, normalization
         self.actor_hidden = actor_hidden
-        self.actor_arch, self.critic_input = actor_arch, critic_input
+        self.actor_arch, self.critic_input, self.critic_obs = actor_arch, critic_input, critic_obs
         self.lia_alpha, self.lia_beta, self.min_distance = lia_alpha, lia_beta, min_distance
         self.n_robots = n_robots if critic_input == "joint" else None
         self.view = ObservationView(max_tasks, obs_alpha)
@@ -276,7 +323,7 @@ class LIAPolicy(BasePolicy):
     def _make_critic(self, obs_dim: int) -> LIACritic:
         return LIACritic(self.view, obs_dim, self.hidden, self.n_hidden, self.normalization,
                          self.critic_input, self.lia_alpha, self.lia_beta, self.min_distance,
-                         self.n_robots)
+                         self.n_robots, self.critic_obs)
 
     def _get_constructor_parameters(self) -> dict[str, Any]:
         data = super()._get_constructor_parameters()
@@ -284,6 +331,7 @@ class LIAPolicy(BasePolicy):
                     actor_learning_rate=self.actor_learning_rate, hidden=self.hidden,
                     n_hidden=self.n_hidden, actor_hidden=self.actor_hidden, normalization=self.normalization,
                     actor_arch=self.actor_arch, critic_input=self.critic_input,
+                    critic_obs=self.critic_obs,
                     lia_alpha=self.lia_alpha, lia_beta=self.lia_beta,
                     min_distance=self.min_distance, n_robots=self.n_robots,
                     lr_schedule=self._dummy_schedule, optimizer_class=self.optimizer_class,

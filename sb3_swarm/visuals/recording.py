@@ -11,19 +11,12 @@ from typing import Any
 
 import numpy as np
 
+from sb3_swarm.envs.backends import BACKENDS, check_backend, make_world  # noqa: F401
 from sb3_swarm.envs.config import SwarmConfig
 from sb3_swarm.envs.render import render_frame
 from sb3_swarm.envs.world import SwarmWorld
 
-BACKENDS = ("numpy", "pybullet")
 VIDEO_SUFFIXES = (".gif", ".mp4")
-
-
-def check_backend(backend: Any) -> str:
-    """``backend`` if it is ``"numpy"`` or ``"pybullet"``, else a ``ValueError`` naming it."""
-    if not isinstance(backend, str) or backend not in BACKENDS:
-        raise ValueError(f"backend={backend!r}: must be one of {BACKENDS}")
-    return backend
 
 
 def check_output_path(out: str | os.PathLike, suffixes: tuple[str, ...]) -> Path:
@@ -50,18 +43,6 @@ def check_output_path(out: str | os.PathLike, suffixes: tuple[str, ...]) -> Path
     if path.exists() and not os.access(path, os.W_OK):
         raise PermissionError(f"cannot write {path}: the file is read-only")
     return path
-
-
-def make_world(config: SwarmConfig, backend: str = "numpy", **world_kwargs: Any) -> SwarmWorld:
-    """A world of ``backend`` (PyBullet keywords such as ``accel_limit`` pass through)."""
-    check_backend(backend)
-    if backend == "pybullet":
-        from sb3_swarm.envs.pybullet_world import PyBulletSwarmWorld
-
-        return PyBulletSwarmWorld(config, **world_kwargs)
-    if world_kwargs:
-        raise ValueError(f"{sorted(world_kwargs)} need backend='pybullet'")
-    return SwarmWorld(config)
 
 
 def resolve_policy(policy: Any, config: SwarmConfig) -> tuple[Any, SwarmConfig, str]:

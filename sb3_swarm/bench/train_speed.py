@@ -1,0 +1,68 @@
+"""LIA_MADDPG update cost versus N for each critic input, and replay memory per transition."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import torch as th
+
+from sb3_swarm.envs import make_swarm_vec_env
+from sb3_swarm.lia_maddpg import LIA_MADDPG
+
+
+def measure_update(n_robots: int, critic_input: str, n_tasks: int = 10, batch_size: int = 32,
+                   repeats: int = 5) -> dict:
+    """Median seconds per gradient step and per env step (with one gradient step)."""
+    env = make_swarm_vec_env(n_robots=n_robots, n_tasks=n_tasks, seed=0)
+    model = LIA_MADDPG("MlpPolicy", env, critic_input=critic_input, batch_size=batch_size,
+                       learning_starts=n_robots * 40, buffer_size=n_robots * 2000, seed=0)
+    model.learn(n_robots * 40)
+    model.train(1, batch_size)
+    grad = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        model.train(1, batch_size)
+        grad.append(time.perf_counter() - start)
+    start = time.perf_counter()
+    model.learn(n_robots * repeats, reset_num_timesteps=False)
+    env_step = (time.perf_counter() - start) / repeats
+    buffer = model.replay_buffer
+    stored = buffer.pos * buffer.n_envs
+    raw = env.observation_space.shape[0] * 4
+    return {"n_robots": n_robots, "critic_input": critic_input,
+            "grad_step_s": float(np.median(grad)), "env_step_s": env_step,
+            "buffer_bytes_per_transition": buffer.nbytes() / (buffer.buffer_size * buffer.n_envs),
+            "raw_obs_bytes": raw, "stored_transitions": stored}
+
+
+def run_train_benchmark(sizes=(30, 90, 300), critic_inputs=("lia", "global_mean", "joint"),
+                        batch_size: int = 32, repeats: int = 5) -> list[dict]:
+    """Every (critic_input, N) pair, with the growth of each critic's cost from the smallest N."""
+    th.set_num_threads(1)
+    rows = [measure_update(n, ci, batch_size=batch_size, repeats=repeats)
+            for ci in critic_inputs for n in sizes]
+    for row in rows:
+        base = next(r for r in rows if r["critic_input"] == row["critic_input"]
+                    and r["n_robots"] == sizes[0])
+        row["growth_vs_smallest"] = row["grad_step_s"] / base["grad_step_s"]
+        row["n_ratio"] = row["n_robots"] / sizes[0]
+        row["ratio_vs_lia"] = row["grad_step_s"] / next(
+            r["grad_step_s"] for r in rows if r["critic_input"] == "lia"
+            and r["n_robots"] == row["n_robots"]) if "lia" in critic_inputs else float("nan")
+    return rows
+
+
+def main() -> None:
+    rows = run_train_benchmark()
+    print("| critic | N | grad step (ms) | env step incl. 1 update (ms) | growth vs N=30 | N ratio "
+          "| vs lia | buffer B/transition | raw obs B |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    for r in rows:
+        print(f"| {r['critic_input']} | {r['n_robots']} | {r['grad_step_s'] * 1e3:.1f} | "
+              f"{r['env_step_s'] * 1e3:.1f} | {r['growth_vs_smallest']:.2f}x | {r['n_ratio']:.0f}x | "
+              f"{r['ratio_vs_lia']:.2f} | {r['buffer_bytes_per_transition']:.0f} | {r['raw_obs_bytes']} |")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,446 @@
+"""MAPPO and LIA_MAPPO: PPO with a shared masked actor and a centralised value function.
+
+The rollout is joint: sub-env ``c * N + i`` of the swarm VecEnv is robot ``i`` of swarm copy
+``c``, so each step's observations reshape to (copies, N, obs_dim) and the value context of
+every robot (pooled global state, or LIA aggregates) is computed from its copy at acting
+time and stored with the transition. The practices that make MAPPO work are on by default:
+value normalisation (PopArt-style running statistics), advantage normalisation and a clipped
+value loss (``clip_range_vf``, in normalised units). Bound robots are out of the learning
+problem: their value is 0 (a robot that binds earns nothing more) and their transitions are
+left out of the minibatches.
+"""
+
+from __future__ import annotations
+
+import warnings
+from typing import Any, ClassVar, NamedTuple, TypeVar
+
+import numpy as np
+import torch as th
+from gymnasium import spaces
+from stable_baselines3 import PPO
+from stable_baselines3.common.buffers import RolloutBuffer
+from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.policies import BasePolicy
+from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedule
+from stable_baselines3.common.utils import explained_variance, obs_as_tensor
+from stable_baselines3.common.vec_env import VecEnv, unwrap_vec_normalize
+
+from sb3_swarm.common.metadata import check_compatible, make_metadata, read_metadata
+from sb3_swarm.envs.config import SwarmConfig
+from sb3_swarm.mappo.policies import CENTRALIZED_VALUES, MAPPOPolicy, context_size
+
+SelfMAPPO = TypeVar("SelfMAPPO", bound="MAPPO")
+
+
+def discrete_swarm_config_of(env, algo: str = "MAPPO") -> SwarmConfig:
+    """The SwarmConfig of a discrete-action swarm VecEnv, or a clear error."""
+    try:
+        config = env.get_attr("config", [0])[0]
+    except (AttributeError, IndexError, TypeError):
+        config = None
+    if not isinstance(config, SwarmConfig):
+        raise ValueError(f"{algo} needs a swarm VecEnv built by make_swarm_vec_env "
+                         "(its sub-envs must expose a SwarmConfig as `config`)")
+    if config.action_type != "discrete":
+        raise ValueError(f"{algo} needs action_type='discrete' (one task index per robot); "
+                         f"the env has action_type={config.action_type!r}")
+    if env.num_envs % config.n_robots:
+        raise ValueError(f"{algo}: the VecEnv has {env.num_envs} sub-envs, not a multiple of "
+                         f"n_robots={config.n_robots}")
+    return config
+
+
+class MAPPORolloutSamples(NamedTuple):
+    observations: th.Tensor
+    actions: th.Tensor
+    old_values: th.Tensor
+    old_log_prob: th.Tensor
+    advantages: th.Tensor
+    returns: th.Tensor
+    contexts: th.Tensor
+
+
+class MAPPORolloutBuffer(RolloutBuffer):
+    """SB3's rollout buffer plus each transition's value context and free flag; minibatches
+    are drawn from the transitions of free robots only.
+
+    Parameters
+    ----------
+    context_dim
+        Width of a robot's value context.
+    (others)
+        As :class:`~stable_baselines3.common.buffers.RolloutBuffer`.
+    """
+
+    contexts: np.ndarray
+    free: np.ndarray
+
+    def __init__(self, buffer_size: int, observation_space: spaces.Space, action_space: spaces.Space,
+                 device: th.device | str = "auto", gae_lambda: float = 1, gamma: float = 0.99,
+                 n_envs: int = 1, context_dim: int = 0) -> None:
+        self.context_dim = context_dim
+        super().__init__(buffer_size, observation_space, action_space, device, gae_lambda, gamma,
+                         n_envs)
+
+    def reset(self) -> None:
+        self.contexts = np.zeros((self.buffer_size, self.n_envs, self.context_dim), dtype=np.float32)
+        self.free = np.zeros((self.buffer_size, self.n_envs), dtype=bool)
+        super().reset()
+
+    def add(self, obs, action, reward, episode_start, value, log_prob, *, context: th.Tensor,
+            free: np.ndarray) -> None:  # type: ignore[override]
+        self.contexts[self.pos] = context.cpu().numpy()
+        self.free[self.pos] = free
+        super().add(obs, action, reward, episode_start, value, log_prob)
+
+    def get(self, batch_size: int | None = None):  # type: ignore[override]
+        assert self.full, "the rollout buffer is not full"
+        if not self.generator_ready:
+            for name in ("observations", "actions", "values", "log_probs", "advantages",
+                         "returns", "contexts"):
+                self.__dict__[name] = self.swap_and_flatten(self.__dict__[name])
+            self.free = self.free.swapaxes(0, 1).reshape(-1)
+            self.generator_ready = True
+        indices = np.flatnonzero(self.free)
+        if indices.size == 0:
+            return
+        indices = np.random.permutation(indices)
+        batch_size = indices.size if batch_size is None else batch_size
+        for start in range(0, indices.size, batch_size):
+            yield self._get_samples(indices[start:start + batch_size])
+
+    def _get_samples(self, batch_inds: np.ndarray, env=None) -> MAPPORolloutSamples:  # type: ignore[override]
+        data = (self.observations[batch_inds], self.actions[batch_inds],
+                self.values[batch_inds].flatten(), self.log_probs[batch_inds].flatten(),
+                self.advantages[batch_inds].flatten(), self.returns[batch_inds].flatten(),
+                self.contexts[batch_inds])
+        return MAPPORolloutSamples(*tuple(map(self.to_torch, data)))
+
+
+class MAPPO(PPO):
+    """MAPPO: PPO with a shared actor on o_i and a centralised value function.
+
+    ``centralized_value="global"`` (MAPPO) feeds the value head o_i with the mean and max
+    of the copy's observations; ``"lia"`` (:class:`LIA_MAPPO`) o_i with the LIA aggregates
+    phi_i(o), phi_i(a) of the related robots. Both sizes are independent of N, so a model
+    runs and trains at any swarm size.
+
+    Units as in SB3: ``total_timesteps`` counts robot transitions, ``n_steps`` VecEnv steps
+    (swarm steps) per rollout, ``batch_size`` transitions per minibatch (drawn from free
+    robots' transitions only).
+
+    :param policy: ``"MlpPolicy"`` or a :class:`MAPPOPolicy` subclass
+    :param env: a swarm VecEnv from :func:`sb3_swarm.make_swarm_vec_env` with
+        ``action_type="discrete"`` (no observation normalisation)
+    :param learning_rate: Adam learning rate (actor and value head)
+    :param n_steps: swarm steps per rollout (150: one episode at the default ``max_cycles``)
+    :param batch_size: transitions per minibatch
+    :param n_epochs: passes over the rollout
+    :param gamma: discount factor
+    :param gae_lambda: GAE lambda
+    :param clip_range: PPO ratio clipping
+    :param clip_range_vf: value clipping around the rollout's values, in normalised units
+        (``None``: unclipped); the loss is the max of the clipped and unclipped errors
+    :param normalize_advantage: normalise advantages per minibatch
+    :param ent_coef: entropy bonus
+    :param vf_coef: weight of the value loss
+    :param max_grad_norm: gradient-norm clip, applied to actor and value head separately
+    :param target_kl: early-stopping KL (``None``: off)
+    :param centralized_value: ``"global"`` or ``"lia"``; ``None``: the class default
+    :param lia_alpha: nearest robots in the related set G_i (``"lia"``)
+    :param lia_beta: exponent of eq. 16 (< 0: closer robots weigh more)
+    :param value_normalization: learn values in normalised units (running mean/std of the
+        value targets, PopArt-style output preservation)
+    :param value_norm_beta: decay of the normaliser's running moments per rollout
+    :param stats_window_size: episodes averaged in the rollout logs
+    :param tensorboard_log: tensorboard folder (None: no logging)
+    :param policy_kwargs: extra :class:`MAPPOPolicy` arguments (``hidden``, ``actor_arch``, ...)
+    :param verbose: 0 silent, 1 info, 2 debug
+    :param seed: random seed
+    :param device: torch device
+    :param _init_setup_model: build the networks at construction
+    """
+
+    policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {"MlpPolicy": MAPPOPolicy}
+    default_centralized_value: ClassVar[str] = "global"
+    policy: MAPPOPolicy
+    rollout_buffer: MAPPORolloutBuffer
+
+    def __init__(self, policy: str | type[MAPPOPolicy], env: GymEnv | str,
+                 learning_rate: float | Schedule = 5e-4, n_steps: int = 150,
+                 batch_size: int = 1024, n_epochs: int = 5, gamma: float = 0.99,
+                 gae_lambda: float = 0.95, clip_range: float | Schedule = 0.2,
+                 clip_range_vf: float | Schedule | None = 0.2, normalize_advantage: bool = True,
+                 ent_coef: float = 0.01, vf_coef: float = 0.5, max_grad_norm: float = 0.5,
+                 target_kl: float | None = None, centralized_value: str | None = None,
+                 lia_alpha: int = 10, lia_beta: float = -1.0, value_normalization: bool = True,
+                 value_norm_beta: float = 0.95, stats_window_size: int = 100,
+                 tensorboard_log: str | None = None, policy_kwargs: dict[str, Any] | None = None,
+                 verbose: int = 0, seed: int | None = None, device: th.device | str = "auto",
+                 _init_setup_model: bool = True) -> None:
+        centralized_value = centralized_value or self.default_centralized_value
+        if centralized_value not in CENTRALIZED_VALUES:
+            raise ValueError(f"centralized_value={centralized_value!r}: must be one of "
+                             f"{CENTRALIZED_VALUES}")
+        if env is not None and not isinstance(env, str):
+            discrete_swarm_config_of(env, type(self).__name__)
+        with warnings.catch_warnings():
+            # PPO's advice on batch_size against n_steps * n_envs does not apply: MAPPO's
+            # minibatches are drawn from the free robots' transitions only
+            warnings.filterwarnings("ignore", message=".*mini-batch size.*")
+            super().__init__(
+                policy, env, learning_rate=learning_rate, n_steps=n_steps, batch_size=batch_size,
+                n_epochs=n_epochs, gamma=gamma, gae_lambda=gae_lambda, clip_range=clip_range,
+                clip_range_vf=clip_range_vf, normalize_advantage=normalize_advantage,
+                ent_coef=ent_coef, vf_coef=vf_coef, max_grad_norm=max_grad_norm,
+                target_kl=target_kl, stats_window_size=stats_window_size,
+                tensorboard_log=tensorboard_log, policy_kwargs=policy_kwargs, verbose=verbose,
+                seed=seed, device=device, _init_setup_model=False)
+        self.centralized_value = centralized_value
+        self.lia_alpha, self.lia_beta = lia_alpha, lia_beta
+        self.value_normalization = value_normalization
+        self.value_norm_beta = value_norm_beta
+        if _init_setup_model:
+            self._setup_model()
+
+    @property
+    def algo_name(self) -> str:
+        """The name this model's zips carry (``"mappo"`` or ``"lia_mappo"``)."""
+        return "lia_mappo" if self.centralized_value == "lia" else "mappo"
+
+    # ------------------------------------------------------------------ setup
+    def _check_env(self, env: VecEnv) -> SwarmConfig:
+        config = discrete_swarm_config_of(env, type(self).__name__)
+        normalizer = unwrap_vec_normalize(env)
+        if normalizer is not None and getattr(normalizer, "norm_obs", False):
+            raise ValueError(f"{type(self).__name__} reads positions and task flags from the raw "
+                             "observations: use VecNormalize(norm_obs=False) (reward "
+                             "normalisation is fine)")
+        saved = getattr(self, "swarm_metadata", None)
+        if saved is not None:
+            check_compatible(saved, config)
+        return config
+
+    def _setup_model(self) -> None:
+        if self.env is not None:
+            config = self._check_env(self.env)
+            if getattr(self, "swarm_metadata", None) is None:
+                self.swarm_metadata = make_metadata(self.algo_name, config)
+            self.n_robots = config.n_robots
+        elif getattr(self, "swarm_metadata", None) is None:
+            raise ValueError(f"{type(self).__name__} needs a swarm env to build its model")
+        max_tasks, obs_alpha = self.swarm_metadata["max_tasks"], self.swarm_metadata["alpha"]
+        self.policy_kwargs = {**self.policy_kwargs, "max_tasks": max_tasks, "obs_alpha": obs_alpha,
+                              "centralized_value": self.centralized_value,
+                              "lia_alpha": self.lia_alpha, "lia_beta": self.lia_beta,
+                              "value_norm_beta": self.value_norm_beta}
+        self.rollout_buffer_class = MAPPORolloutBuffer
+        self.rollout_buffer_kwargs = {"context_dim": context_size(
+            self.centralized_value, self.observation_space.shape[0], max_tasks)}
+        super()._setup_model()
+
+    def set_env(self, env: GymEnv, force_reset: bool = True) -> None:
+        """Set a new env (same number of sub-envs); refuses one the model does not fit."""
+        config = self._check_env(self._wrap_env(env, self.verbose))
+        super().set_env(env, force_reset=force_reset)
+        self.n_robots = config.n_robots
+
+    @classmethod
+    def load(cls, path, env: GymEnv | None = None, device: th.device | str = "auto",
+             custom_objects: dict[str, Any] | None = None, print_system_info: bool = False,
+             force_reset: bool = True, **kwargs: Any):
+        """Load a model; with ``env``, refuse one it does not fit, saying what differs.
+
+        A model trained at one N runs (and continues training) at another N, and with
+        fewer tasks than its ``max_tasks``.
+        """
+        if env is not None:
+            metadata = read_metadata(path if str(path).endswith(".zip") else f"{path}.zip")
+            if metadata is not None:
+                check_compatible(metadata, discrete_swarm_config_of(env, cls.__name__))
+        return super().load(path, env=env, device=device, custom_objects=custom_objects,
+                            print_system_info=print_system_info, force_reset=force_reset, **kwargs)
+
+    # ------------------------------------------------------------------ rollouts
+    def _joint(self, obs: th.Tensor) -> th.Tensor:
+        """(copies * N, ...) -> (copies, N, ...)."""
+        return obs.reshape(-1, self.n_robots, *obs.shape[1:])
+
+    def _contexts(self, obs: th.Tensor) -> th.Tensor:
+        return self.policy.context(self._joint(obs)).reshape(obs.shape[0], -1)
+
+    def _terminal_values(self, dones: np.ndarray, infos: list[dict]) -> dict[int, float]:
+        """Values of the terminal observations of time-limit-truncated robots, computed with
+        the contexts of their whole swarm copy (all its robots end together)."""
+        truncated = [i for i in np.flatnonzero(dones)
+                     if infos[i].get("TimeLimit.truncated", False)
+                     and infos[i].get("terminal_observation") is not None]
+        if not truncated:
+            return {}
+        n = self.n_robots
+        copies = sorted({i // n for i in truncated})
+        joint = []
+        for copy in copies:
+            rows = []
+            for robot in range(copy * n, (copy + 1) * n):
+                terminal = infos[robot].get("terminal_observation")
+                rows.append(terminal if terminal is not None else self._last_obs[robot])
+            joint.append(np.stack(rows))
+        with th.no_grad():
+            values = self.policy.joint_values(obs_as_tensor(np.stack(joint), self.device))
+        values = values.cpu().numpy()
+        return {i: float(values[copies.index(i // n), i % n]) for i in truncated}
+
+    def collect_rollouts(self, env: VecEnv, callback: BaseCallback,
+                         rollout_buffer: RolloutBuffer, n_rollout_steps: int) -> bool:
+        """Collect ``n_rollout_steps`` joint swarm steps; each robot's value context comes from
+        the observations of its copy at the same step."""
+        assert self._last_obs is not None, "No previous observation was provided"
+        self.policy.set_training_mode(False)
+        n_steps = 0
+        rollout_buffer.reset()
+        callback.on_rollout_start()
+        while n_steps < n_rollout_steps:
+            with th.no_grad():
+                obs_tensor = obs_as_tensor(self._last_obs, self.device)
+                contexts = self._contexts(obs_tensor)
+                actions, values, log_probs = self.policy.act(obs_tensor, contexts)
+                free = self.policy.view.free(obs_tensor).cpu().numpy()
+            actions = actions.cpu().numpy()
+            new_obs, rewards, dones, infos = env.step(actions)
+            self.num_timesteps += env.num_envs
+            callback.update_locals(locals())
+            if not callback.on_step():
+                return False
+            self._update_info_buffer(infos, dones)
+            n_steps += 1
+            # bootstrap time-limit truncation with the value of the terminal observation
+            for index, value in self._terminal_values(dones, infos).items():
+                rewards[index] += self.gamma * value
+            rollout_buffer.add(self._last_obs, actions.reshape(-1, 1), rewards,
+                               self._last_episode_starts, values, log_probs,
+                               context=contexts, free=free)
+            self._last_obs = new_obs
+            self._last_episode_starts = dones
+        with th.no_grad():
+            obs_tensor = obs_as_tensor(new_obs, self.device)
+            last_values = self.policy.joint_values(self._joint(obs_tensor)).flatten()
+        rollout_buffer.compute_returns_and_advantage(last_values=last_values, dones=dones)
+        callback.update_locals(locals())
+        callback.on_rollout_end()
+        return True
+
+    # ------------------------------------------------------------------ training
+    def train(self) -> None:
+        """PPO update on the free robots' transitions: clipped surrogate, normalised
+        advantages, clipped value loss in normalised units, separate gradient clipping."""
+        self.policy.set_training_mode(True)
+        self._update_learning_rate(self.policy.optimizer)
+        clip_range = self.clip_range(self._current_progress_remaining)
+        clip_range_vf = None if self.clip_range_vf is None else \
+            self.clip_range_vf(self._current_progress_remaining)
+        buffer = self.rollout_buffer
+        normalizer = self.policy.value_normalizer
+        free = buffer.free.copy()
+        explained_var = explained_variance(buffer.values[free], buffer.returns[free])
+        if self.value_normalization:
+            self.policy.update_value_normalizer(th.as_tensor(buffer.returns[free]))
+
+        entropy_losses, pg_losses, value_losses, clip_fractions = [], [], [], []
+        approx_kl_divs: list[float] = []
+        loss = th.zeros(())
+        continue_training = True
+        for _ in range(self.n_epochs):
+            approx_kl_divs = []
+            for data in buffer.get(self.batch_size):
+                actions = data.actions.long().flatten()
+                values, log_prob, entropy = self.policy.evaluate_actions(
+                    data.observations, data.contexts, actions)
+                advantages = data.advantages
+                if self.normalize_advantage and len(advantages) > 1:
+                    advantages = (advantages - advantages.mean()) / (advantages.std() + 1e-8)
+                ratio = th.exp(log_prob - data.old_log_prob)
+                policy_loss = -th.min(advantages * ratio,
+                                      advantages * th.clamp(ratio, 1 - clip_range, 1 + clip_range)).mean()
+                pg_losses.append(policy_loss.item())
+                clip_fractions.append(th.mean((th.abs(ratio - 1) > clip_range).float()).item())
+
+                returns = normalizer.normalize(data.returns)
+                error = (values - returns).pow(2)
+                if clip_range_vf is not None:
+                    old_values = normalizer.normalize(data.old_values)
+                    clipped = old_values + th.clamp(values - old_values, -clip_range_vf, clip_range_vf)
+                    error = th.max(error, (clipped - returns).pow(2))
+                value_loss = error.mean()
+                value_losses.append(value_loss.item())
+                entropy_loss = -th.mean(entropy)
+                entropy_losses.append(entropy_loss.item())
+                loss = policy_loss + self.ent_coef * entropy_loss + self.vf_coef * value_loss
+
+                with th.no_grad():
+                    log_ratio = log_prob - data.old_log_prob
+                    approx_kl_div = th.mean((th.exp(log_ratio) - 1) - log_ratio).cpu().numpy()
+                    approx_kl_divs.append(float(approx_kl_div))
+                if self.target_kl is not None and approx_kl_div > 1.5 * self.target_kl:
+                    continue_training = False
+                    if self.verbose >= 1:
+                        print(f"Early stopping at step {self._n_updates} due to reaching max kl: "
+                              f"{approx_kl_div:.2f}")
+                    break
+
+                self.policy.optimizer.zero_grad()
+                loss.backward()
+                th.nn.utils.clip_grad_norm_(self.policy.actor.parameters(), self.max_grad_norm)
+                th.nn.utils.clip_grad_norm_(self.policy.value_net.parameters(), self.max_grad_norm)
+                self.policy.optimizer.step()
+            self._n_updates += 1
+            if not continue_training:
+                break
+
+        self.logger.record("train/entropy_loss", float(np.mean(entropy_losses or [np.nan])))
+        self.logger.record("train/policy_gradient_loss", float(np.mean(pg_losses or [np.nan])))
+        self.logger.record("train/value_loss", float(np.mean(value_losses or [np.nan])))
+        self.logger.record("train/approx_kl", float(np.mean(approx_kl_divs or [np.nan])))
+        self.logger.record("train/clip_fraction", float(np.mean(clip_fractions or [np.nan])))
+        self.logger.record("train/loss", loss.item())
+        self.logger.record("train/explained_variance", explained_var)
+        self.logger.record("train/value_norm_mean", normalizer.mean.item())
+        self.logger.record("train/value_norm_std", normalizer.std.item())
+        self.logger.record("train/free_fraction", float(free.mean()))
+        self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
+        self.logger.record("train/clip_range", clip_range)
+        if clip_range_vf is not None:
+            self.logger.record("train/clip_range_vf", clip_range_vf)
+
+    def learn(self: SelfMAPPO, total_timesteps: int, callback: MaybeCallback = None,
+              log_interval: int = 1, tb_log_name: str | None = None,
+              reset_num_timesteps: bool = True, progress_bar: bool = False) -> SelfMAPPO:
+        return super().learn(total_timesteps=total_timesteps, callback=callback,
+                             log_interval=log_interval,
+                             tb_log_name=tb_log_name or self.algo_name.upper(),
+                             reset_num_timesteps=reset_num_timesteps, progress_bar=progress_bar)
+
+
+class LIA_MAPPO(MAPPO):
+    """LIA_MAPPO: :class:`MAPPO` whose value head sees o_i and the LIA aggregates
+    phi_i(o), phi_i(a) (paper eq. 14-16) of the related robots G_i: the ``lia_alpha``
+    nearest robots plus every robot whose effective target (own-target slot) equals i's.
+    """
+
+    default_centralized_value: ClassVar[str] = "lia"
+
+
+def sample_mappo_params(trial: Any, n_actions: int, n_envs: int,
+                        additional_args: dict) -> dict[str, Any]:
+    """Optuna search space of MAPPO and LIA_MAPPO (rl_zoo3's sampler signature)."""
+    return {
+        "learning_rate": trial.suggest_float("learning_rate", 1e-4, 2e-3, log=True),
+        "n_steps": trial.suggest_categorical("n_steps", [50, 150, 300]),
+        "batch_size": trial.suggest_categorical("batch_size", [256, 512, 1024, 2048]),
+        "n_epochs": trial.suggest_categorical("n_epochs", [3, 5, 10]),
+        "gamma": trial.suggest_categorical("gamma", [0.95, 0.98, 0.99, 1.0]),
+        "gae_lambda": trial.suggest_categorical("gae_lambda", [0.9, 0.95, 0.98]),
+        "clip_range": trial.suggest_categorical("clip_range", [0.1, 0.2, 0.3]),
+        "ent_coef": trial.suggest_float("ent_coef", 1e-4, 5e-2, log=True),
+    }

@@ -1,0 +1,54 @@
+# MADDPG baseline: LIA_MADDPG with critic_input: joint (the critic sees every robot's
+# observation and action, concatenated: only for a fixed N, cost grows with N^2).
+#
+# Units as in SB3 (DESIGN §4): n_timesteps, learning_starts, buffer_size count timesteps =
+# robot transitions (one swarm step of one copy is N of them); batch_size counts sampled
+# swarm steps (each brings N transitions); n_envs is the number of swarm copies.
+#
+# Which values are the paper's: learning_rate (critic Adam 1e-3), actor_learning_rate (actor
+# Adam 2e-3), tau (soft update eta = 0.01) and the 2 x 128 networks (policy_kwargs) are the
+# paper's. gamma, n_steps, batch_size, exploration_* and the budgets are this project's
+# starting values: the lead engineer is tuning them and will overwrite them here.
+# n_timesteps are provisional budgets, not yet measured to plateau on 2 cores.
+
+N30-M5:
+  policy: MlpPolicy
+  critic_input: joint         # plain MADDPG: the joint critic
+  n_timesteps: 90000          # 3000 swarm steps x 30 robots
+  n_envs: 1                   # swarm copies
+  learning_rate: 1.0e-3       # paper: critic Adam 1e-3
+  actor_learning_rate: 2.0e-3 # paper: actor Adam 2e-3
+  tau: 0.01                   # paper: eta = 0.01
+  batch_size: 32              # swarm steps per gradient step (32 x 30 transitions)
+  gamma: 0.99
+  n_steps: 25                 # n-step returns over swarm steps
+  learning_starts: 4500       # timesteps: one 150-step episode of random scores
+  buffer_size: 100000         # timesteps
+  train_freq: 1
+  gradient_steps: 1
+  exploration_sigma: 0.1
+  exploration_epsilon: 0.02
+  policy_kwargs: "dict(hidden=128, n_hidden=2)"   # paper: 2 x 128
+  env_kwargs:
+    reward_mode: utility
+
+N60-M10:
+  policy: MlpPolicy
+  critic_input: joint         # plain MADDPG: the joint critic
+  n_timesteps: 300000         # 5000 swarm steps x 60 robots
+  n_envs: 1
+  learning_rate: 1.0e-3       # paper
+  actor_learning_rate: 2.0e-3 # paper
+  tau: 0.01                   # paper
+  batch_size: 32
+  gamma: 0.99
+  n_steps: 25
+  learning_starts: 9000       # timesteps: one episode of random scores
+  buffer_size: 300000
+  train_freq: 1
+  gradient_steps: 1
+  exploration_sigma: 0.1
+  exploration_epsilon: 0.02
+  policy_kwargs: "dict(hidden=128, n_hidden=2)"   # paper: 2 x 128
+  env_kwargs:
+    reward_mode: utility
