@@ -32,13 +32,56 @@ def cmd_evaluate(args: argparse.Namespace) -> None:
     if args.scenarios < 1:
         raise CommandError(f"--scenarios must be >= 1, got {args.scenarios}")
     rows, summary = evaluate_methods(args.methods, config, n_scenarios=args.scenarios,
-                                     first_seed=args.first_seed, progress=args.progress)
-    title = (f"{args.env}: {args.scenarios} scenarios from seed {args.first_seed}")
+                                     first_seed=args.first_seed, progress=args.progress,
+                                     backend=args.backend, world_kwargs=_world_kwargs(args))
+    physics = f", backend {args.backend}" + (f" {_world_kwargs(args)}" if args.backend == "pybullet"
+                                             else "")
+    title = f"{args.env}: {args.scenarios} scenarios from seed {args.first_seed}{physics}"
     table = markdown_table(summary)
     print(f"{title}\n\n{table}")
     if args.out:
         write_results(args.out, rows, summary, title)
         print(f"wrote {args.out}/scenarios.csv, summary.csv, summary.md")
+
+
+def _world_kwargs(args: argparse.Namespace) -> dict:
+    if args.backend != "pybullet":
+        if args.accel_limit is not None or args.collisions:
+            raise CommandError("--accel-limit and --collisions need --backend pybullet")
+        return {}
+    return {"accel_limit": args.accel_limit, "collisions": args.collisions}
+
+
+def _add_backend_flags(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--backend", default="numpy", help="numpy (kinematic) or pybullet (physics)")
+    parser.add_argument("--accel-limit", type=float, default=None,
+                        help="pybullet: robot acceleration limit in m/s^2 (default unlimited)")
+    parser.add_argument("--collisions", action="store_true", help="pybullet: robots collide")
+
+
+def cmd_render(args: argparse.Namespace) -> None:
+    from sb3_swarm.visuals import record_episode
+
+    config = make_config(preset=args.env, **_parse_env_kwargs(args.env_kwargs))
+    info = record_episode(args.method, config, args.seed, backend=args.backend, out=args.out,
+                          fps=args.fps, progress=not args.no_progress,
+                          world_kwargs=_world_kwargs(args) or None)
+    print(f"wrote {args.out} ({info.get('frames', '?')} frames)")
+
+
+def cmd_benchmark(args: argparse.Namespace) -> None:
+    if args.which == "env":
+        from sb3_swarm.bench.env_speed import main as env_main
+
+        env_main([])
+    elif args.which == "train":
+        from sb3_swarm.bench.train_speed import main as train_main
+
+        train_main()
+    else:
+        from sb3_swarm.bench.physics_speed import physics_benchmark
+
+        physics_benchmark()
 
 
 def cmd_train(args: argparse.Namespace) -> int:
@@ -78,6 +121,22 @@ def build_parser() -> argparse.ArgumentParser:
     evaluate.add_argument("--first-seed", type=int, default=100_000)
     evaluate.add_argument("--out", default=None, help="folder for scenarios.csv / summary.csv")
     evaluate.add_argument("--progress", action="store_true", help="show a progress bar")
+    _add_backend_flags(evaluate)
+
+    render = sub.add_parser("render", help="record one episode of a method as a GIF or MP4")
+    render.add_argument("--env", default="N30-M5")
+    render.add_argument("--env-kwargs", nargs="*", help="SwarmConfig overrides, key:value")
+    render.add_argument("--method", default="greedy", help="as in evaluate (model zips too)")
+    render.add_argument("--seed", type=int, default=100_000, help="scenario seed")
+    render.add_argument("--out", default="run.gif", help=".gif or .mp4")
+    render.add_argument("--fps", type=float, default=10)
+    render.add_argument("--no-progress", action="store_true")
+    _add_backend_flags(render)
+    render.set_defaults(func=cmd_render)
+
+    bench = sub.add_parser("benchmark", help="speed benchmarks (see benchmarks/RESULTS.md)")
+    bench.add_argument("which", choices=["env", "train", "physics"])
+    bench.set_defaults(func=cmd_benchmark)
     evaluate.set_defaults(func=cmd_evaluate)
     return parser
 

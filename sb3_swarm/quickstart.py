@@ -46,16 +46,16 @@ HYPERPARAMS: dict[str, Any] = {
     "actor_learning_rate": 2.0e-3,  # paper: actor Adam 2e-3
     "tau": 0.01,                    # paper: eta = 0.01
     "batch_size": 32,               # sampled swarm steps
-    "gamma": 0.99,
+    "gamma": 1.0,
     "n_steps": 25,
-    "learning_starts": 4500,        # timesteps: one episode of random scores
+    "learning_starts": 3000,        # timesteps: 100 swarm steps of random scores
     "buffer_size": 100_000,
     "train_freq": 1,
     "gradient_steps": 1,
     "exploration_sigma": 0.1,
     "exploration_epsilon": 0.02,
     "policy_kwargs": "dict(hidden=128, n_hidden=2)",  # paper: 2 x 128
-    "env_kwargs": {"reward_mode": "utility"},
+    "env_kwargs": {"reward_mode": "utility", "phi3": 0.0},
 }
 
 

@@ -125,9 +125,9 @@ def test_short_training_beats_random_on_fixed_seeds():
     """Behaviour, not timing: a fixed small instance and budget, fixed seeds."""
     config = make_config(n_robots=6, n_tasks=2, max_cycles=40)
     env = make_swarm_vec_env(n_robots=6, n_tasks=2, max_cycles=40, seed=0, n_swarms=2,
-                             reward_mode="utility")
+                             reward_mode="utility", phi3=0.0)
     model = LIA_MADDPG("MlpPolicy", env, learning_starts=600, batch_size=16, seed=0,
-                       gamma=0.95, policy_kwargs={"hidden": 32})
+                       gamma=1.0, n_steps=10, policy_kwargs={"hidden": 32})
     model.learn(3000)
     _, summary = evaluate_methods([("lia", ModelPolicy(model, model.swarm_metadata)), "random"],
                                   config, n_scenarios=20, first_seed=90000)

@@ -6,9 +6,9 @@
 #
 # Which values are the paper's: learning_rate (critic Adam 1e-3), actor_learning_rate (actor
 # Adam 2e-3), tau (soft update eta = 0.01) and the 2 x 128 networks (policy_kwargs) are the
-# paper's. gamma, n_steps, batch_size, exploration_* and the budgets are this project's
-# starting values: the lead engineer is tuning them and will overwrite them here.
-# n_timesteps are provisional budgets, not yet measured to plateau on 2 cores.
+# paper's. gamma, n_steps, phi3, batch_size, exploration_* are this project's tuned values
+# (the reasons are under N60-M10). n_timesteps: what fits a 2-core session (N30-M5: about
+# 4 minutes alone; N60-M10: about 25 minutes alone), not a measured plateau.
 
 N30-M5:
   policy: MlpPolicy
@@ -18,9 +18,9 @@ N30-M5:
   actor_learning_rate: 2.0e-3 # paper: actor Adam 2e-3
   tau: 0.01                   # paper: eta = 0.01
   batch_size: 32              # swarm steps per gradient step (32 x 30 transitions)
-  gamma: 0.99
+  gamma: 1.0                  # the utility is undiscounted (see N60-M10)
   n_steps: 25                 # n-step returns over swarm steps
-  learning_starts: 4500       # timesteps: one 150-step episode of random scores
+  learning_starts: 3000       # timesteps: 100 swarm steps of uniform random scores
   buffer_size: 100000         # timesteps
   train_freq: 1
   gradient_steps: 1
@@ -29,6 +29,7 @@ N30-M5:
   policy_kwargs: "dict(hidden=128, n_hidden=2)"   # paper: 2 x 128
   env_kwargs:
     reward_mode: utility
+    phi3: 0.0
 
 N60-M10:
   # The shipped policy's entry (policies/lia_maddpg-N60-M10.md). Tuned on N30-M5 validation

@@ -24,7 +24,7 @@ N30-M5:
   batch_size: 1125            # about 4 minibatches per rollout (fewer as robots bind)
   n_epochs: 5
   learning_rate: 5.0e-4
-  gamma: 0.99
+  gamma: 1.0                  # the utility is undiscounted; 1.0 beat 0.99 on N30-M5 validation
   gae_lambda: 0.95
   clip_range: 0.2
   clip_range_vf: 0.2
@@ -43,7 +43,7 @@ N60-M10:
   batch_size: 2250
   n_epochs: 5
   learning_rate: 5.0e-4
-  gamma: 0.99
+  gamma: 1.0                  # the utility is undiscounted; 1.0 beat 0.99 on N30-M5 validation
   gae_lambda: 0.95
   clip_range: 0.2
   clip_range_vf: 0.2
