@@ -133,9 +133,17 @@ class SwarmTaskAllocationEnv(ParallelEnv, EzPickle):
         if self.config.action_type == "discrete" and joint.ndim == 2 and joint.shape[1] == 1:
             joint = joint[:, 0]
         world = self.world
-        rewards = world.step(world.choices_from_actions(joint))
-        done = world.done
-        terminated, truncated = world.all_bound, world.truncated
+        # choices_from_actions validates the actions and returns valid choices, so the
+        # world's own checks of them (SwarmWorld.step) are skipped
+        choices = world.choices_from_actions(joint)
+        world._require_reset()
+        if world.done:
+            raise RuntimeError("the episode is over: call reset() first")
+        rewards = world._step(choices)
+        terminated = world.all_bound
+        timeout = world.step_count >= world.config.max_cycles
+        done = terminated or timeout
+        truncated = timeout and not terminated
         obs = world.observe().copy()
         agents = self.agents
         observations = dict(zip(agents, obs))

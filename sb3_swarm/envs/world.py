@@ -151,22 +151,29 @@ class SwarmWorld:
         turns = rng.uniform(-cfg.turn, cfg.turn, (steps, m))
         path = np.empty((steps + 1, m, 2))
         headings = np.empty((steps + 1, m))
-        pos, heading = pos0.copy(), heading0.copy()
-        path[0], headings[0] = pos, heading
+        heading = heading0.copy()
+        path[0], headings[0] = pos0, heading
+        # x and y are updated as separate (M,) arrays (the same operations per element as
+        # on an (M, 2) array); the reflection at the field's border is computed only on
+        # the steps where some task left the field
+        px, py = pos0[:, 0].copy(), pos0[:, 1].copy()
         stride = self.task_speed * cfg.tau
+        random, circular = cfg.motion == "random", cfg.motion == "circular"
         for k in range(steps):
-            if cfg.motion == "random":
+            if random:
                 heading = heading + turns[k]
-            elif cfg.motion == "circular":
+            elif circular:
                 heading = heading + spin
-            pos = pos + stride[:, None] * np.stack([np.cos(heading), np.sin(heading)], axis=1)
-            low, high = pos < 0.0, pos > size
-            pos = np.where(low, -pos, np.where(high, 2 * size - pos, pos))
-            flip_x, flip_y = low[:, 0] | high[:, 0], low[:, 1] | high[:, 1]
-            heading = np.where(flip_x, np.pi - heading, heading)
-            heading = np.where(flip_y, -heading, heading)
+            px = px + stride * np.cos(heading)
+            py = py + stride * np.sin(heading)
+            if min(px.min(), py.min()) < 0.0 or max(px.max(), py.max()) > size:
+                low_x, high_x, low_y, high_y = px < 0.0, px > size, py < 0.0, py > size
+                px = np.where(low_x, -px, np.where(high_x, 2 * size - px, px))
+                py = np.where(low_y, -py, np.where(high_y, 2 * size - py, py))
+                heading = np.where(low_x | high_x, np.pi - heading, heading)
+                heading = np.where(low_y | high_y, -heading, heading)
             heading = _wrap_angle(heading)
-            path[k + 1], headings[k + 1] = pos, heading
+            path[k + 1, :, 0], path[k + 1, :, 1], headings[k + 1] = px, py, heading
         return path, headings
 
     # ------------------------------------------------------------------ state
@@ -240,6 +247,11 @@ class SwarmWorld:
         if choices.min() < 0 or choices.max() >= self.n_tasks:
             raise ValueError(f"choices must lie in [0, {self.n_tasks}), got "
                              f"[{choices.min()}, {choices.max()}]")
+        return self._step(choices)
+
+    def _step(self, choices: np.ndarray) -> np.ndarray:
+        """:meth:`step` without its checks: ``choices`` are valid (as from
+        :meth:`choices_from_actions`) and the episode is running."""
         cfg = self.config
         free = ~self.robot_bound
         # (1) choices become targets of free robots

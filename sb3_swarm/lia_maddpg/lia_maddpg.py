@@ -61,6 +61,9 @@ class LIA_MADDPG(OffPolicyAlgorithm):
     :param train_freq: update every ``train_freq`` VecEnv steps
     :param gradient_steps: gradient steps per update (-1: as many as VecEnv steps collected)
     :param n_steps: rewards summed over up to ``n_steps`` swarm steps before bootstrapping
+    :param bootstrap: ``"policy"``: the critic's target follows the target actor's next
+        actions (MADDPG); ``"commit"``: it follows the same task choices (every robot keeps
+        its task), so Q(o_i, a_i) values committing to a_i and differs clearly across tasks
     :param critic_input: ``"lia"``, ``"global_mean"``, ``"joint"`` (plain MADDPG) or ``"none"``
     :param lia_alpha: nearest neighbours in the related set G_i
     :param lia_beta: exponent of eq. 16 (< 0: closer robots weigh more)
@@ -98,7 +101,7 @@ class LIA_MADDPG(OffPolicyAlgorithm):
                  buffer_size: int = 1_000_000, learning_starts: int = 10_000,
                  batch_size: int = 64, tau: float = 0.01, gamma: float = 0.95,
                  train_freq: int | tuple[int, str] = 1, gradient_steps: int = 1,
-                 n_steps: int = 1, critic_input: str = "lia", lia_alpha: int = 10, lia_beta: float = -1.0,
+                 n_steps: int = 1, bootstrap: str = "policy", critic_input: str = "lia", lia_alpha: int = 10, lia_beta: float = -1.0,
                  exploration_sigma: float = 0.1, episode_noise_sigma: float = 0.0,
                  exploration_epsilon: float = 0.02,
                  gumbel_temperature: float = 1.0, logit_regularization: float = 1e-3,
@@ -120,6 +123,9 @@ class LIA_MADDPG(OffPolicyAlgorithm):
                          supported_action_spaces=(spaces.Box,), support_multi_env=True)
         self.actor_learning_rate = actor_learning_rate
         self.n_steps = n_steps
+        if bootstrap not in ("policy", "commit"):
+            raise ValueError(f"bootstrap={bootstrap!r}: must be 'policy' or 'commit'")
+        self.bootstrap = bootstrap
         self.critic_input = critic_input
         self.lia_alpha, self.lia_beta = lia_alpha, lia_beta
         self.exploration_sigma, self.exploration_epsilon = exploration_sigma, exploration_epsilon
@@ -234,7 +240,10 @@ class LIA_MADDPG(OffPolicyAlgorithm):
             actions_onehot = F.one_hot(actions, t).float()
             with th.no_grad():
                 next_free = self.view.free(next_obs)
-                next_actions = self._effective_actions(next_obs, self.actor_target(next_obs))
+                if self.bootstrap == "commit":
+                    next_actions = actions
+                else:
+                    next_actions = self._effective_actions(next_obs, self.actor_target(next_obs))
                 next_distances = self.critic_target.geometry(next_obs)
                 next_context = self.critic_target.context(next_obs, next_actions, next_distances)
                 next_q = self.critic_target(next_obs, F.one_hot(next_actions, t).float(), next_context)
