@@ -21,6 +21,17 @@ def test_each_critic_input_learns_a_few_hundred_steps(critic_input):
     assert model.num_timesteps >= 300 and model._n_updates > 0
 
 
+def test_commit_bootstrap_and_bad_options():
+    model = LIA_MADDPG("MlpPolicy", small_env(), learning_starts=60, batch_size=8, seed=0,
+                       bootstrap="commit", n_steps=5, policy_kwargs={"hidden": 32})
+    model.learn(200)
+    assert model._n_updates > 0
+    with pytest.raises(ValueError, match="bootstrap"):
+        LIA_MADDPG("MlpPolicy", small_env(), bootstrap="sometimes")
+    with pytest.raises(ValueError, match="critic_input"):
+        LIA_MADDPG("MlpPolicy", small_env(), critic_input="everything")
+
+
 def test_prioritized_replay_trains():
     model = LIA_MADDPG("MlpPolicy", small_env(), learning_starts=60, batch_size=8, seed=0,
                        prioritized_replay=True, policy_kwargs={"hidden": 32})

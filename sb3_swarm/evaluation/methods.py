@@ -79,7 +79,12 @@ def load_model_policy(spec: str, config: SwarmConfig) -> tuple[ModelPolicy, Swar
     name = (algo or metadata["algo"]).lower()
     if name not in classes:
         raise ValueError(f"{path} was written by unknown algorithm {name!r}")
-    model = classes[name].load(path, device="cpu")
+    try:
+        model = classes[name].load(path, device="cpu")
+    except RuntimeError as error:  # torch: the saved networks do not fit this version's
+        first = str(error).strip().splitlines()
+        raise ValueError(f"cannot load {path} as {name}: its networks do not fit this version "
+                         f"of sb3-swarm ({first[1].strip() if len(first) > 1 else first[0]})") from None
     if metadata is None:
         metadata = infer_metadata(model.observation_space.shape[0], model.action_space, config, name)
     run_config = config_for_model(metadata, config)
