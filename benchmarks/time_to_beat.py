@@ -33,6 +33,14 @@ def wall_clock_at(run: Path, timesteps: np.ndarray, n_robots: int) -> np.ndarray
     return np.interp(timesteps, done, seconds)
 
 
+def first_above(natu: np.ndarray, threshold, steps: np.ndarray, seconds: np.ndarray) -> str:
+    """When ``natu`` first exceeds ``threshold``, in timesteps and minutes."""
+    hit = np.flatnonzero(natu > threshold)
+    if hit.size == 0:
+        return f"not within {steps[-1]:.0f} timesteps ({seconds[-1] / 60:.1f} min)"
+    return f"{steps[hit[0]]:.0f} timesteps, {seconds[hit[0]] / 60:.1f} min"
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
     parser.add_argument("runs", nargs="+")
@@ -44,21 +52,17 @@ def main() -> None:
                                   first_seed=VALIDATION_FIRST_SEED)
     natu_gu = next(r["natu_mean"] for r in summary if r["method"] == "greedy_utility")
     print("| run | evaluations | best NATU | greedy NATU | first > greedy | "
-          f"greedy_utility NATU | first > greedy_utility |")
+          "greedy_utility NATU | first > greedy_utility |")
     print("|---|---|---|---|---|---|---|")
     for run in map(Path, args.runs):
         data = np.load(run / "evaluations.npz")
         steps, natu, greedy = data["timesteps"], data["natu"], data["natu_greedy"]
         seconds = wall_clock_at(run, steps, config.n_robots)
 
-        def first(threshold: np.ndarray | float) -> str:
-            hit = np.flatnonzero(natu > threshold)
-            if hit.size == 0:
-                return f"not within {steps[-1]:.0f} timesteps ({seconds[-1] / 60:.1f} min)"
-            k = hit[0]
-            return f"{steps[k]:.0f} timesteps, {seconds[k] / 60:.1f} min"
-        print(f"| {run} | {len(steps)} | {natu.max():.3f} | {greedy[0]:.3f} | {first(greedy)} | "
-              f"{natu_gu:.3f} | {first(natu_gu)} |")
+        beat_greedy = first_above(natu, greedy, steps, seconds)
+        beat_utility = first_above(natu, natu_gu, steps, seconds)
+        print(f"| {run} | {len(steps)} | {natu.max():.3f} | {greedy[0]:.3f} | {beat_greedy} | "
+              f"{natu_gu:.3f} | {beat_utility} |")
 
 
 if __name__ == "__main__":
