@@ -395,10 +395,14 @@ class SwarmExperimentManager(ExperimentManager):
             raise KeyboardInterrupt
 
         previous = signal.getsignal(signal.SIGTERM)
+        previous_int = signal.getsignal(signal.SIGINT)
         try:
             signal.signal(signal.SIGTERM, terminate)
+            # a parent may have left SIGINT ignored (Python then keeps it so): Ctrl-C must
+            # always reach the checkpoint below
+            signal.signal(signal.SIGINT, signal.default_int_handler)
         except ValueError:  # not the main thread
-            previous = None
+            previous = previous_int = None
         try:
             model.learn(total, **kwargs)
         except KeyboardInterrupt:
@@ -413,6 +417,7 @@ class SwarmExperimentManager(ExperimentManager):
         finally:
             if previous is not None:
                 signal.signal(signal.SIGTERM, previous)
+                signal.signal(signal.SIGINT, previous_int)
             try:
                 model.env.close()
             except EOFError:
