@@ -60,6 +60,17 @@ def check_compatible(metadata: dict[str, Any], config: SwarmConfig) -> None:
         raise ModelMismatchError("model does not fit this env: " + "; ".join(problems))
 
 
+def check_model_file(path: str | Path, config: SwarmConfig) -> None:
+    """Refuse (:class:`ModelMismatchError`) a saved model that does not fit ``config``.
+
+    ``path`` may omit ``.zip``, as in SB3's ``load``; a plain SB3 zip passes unchecked.
+    """
+    path = str(path)
+    metadata = read_metadata(path if path.endswith(".zip") else f"{path}.zip")
+    if metadata is not None:
+        check_compatible(metadata, config)
+
+
 def config_for_model(metadata: dict[str, Any], config: SwarmConfig) -> SwarmConfig:
     """``config`` with the model's observation fields, so that its scenarios stay the same.
 

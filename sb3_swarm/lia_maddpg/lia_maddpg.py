@@ -18,8 +18,8 @@ from torch.nn import functional as F
 from sb3_swarm.common.metadata import (
     ModelMismatchError,
     check_compatible,
+    check_model_file,
     make_metadata,
-    read_metadata,
 )
 from sb3_swarm.envs.config import SwarmConfig
 from sb3_swarm.lia_maddpg.buffers import JointReplayBuffer, JointSamples
@@ -192,9 +192,7 @@ class LIA_MADDPG(OffPolicyAlgorithm):
         fewer tasks than its ``max_tasks``.
         """
         if env is not None:
-            metadata = read_metadata(path if str(path).endswith(".zip") else f"{path}.zip")
-            if metadata is not None:
-                check_compatible(metadata, swarm_config_of(env))
+            check_model_file(path, swarm_config_of(env))
         return super().load(path, env=env, device=device, custom_objects=custom_objects,
                             print_system_info=print_system_info, force_reset=force_reset, **kwargs)
 

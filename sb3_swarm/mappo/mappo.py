@@ -26,7 +26,7 @@ from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedul
 from stable_baselines3.common.utils import explained_variance, obs_as_tensor
 from stable_baselines3.common.vec_env import VecEnv, unwrap_vec_normalize
 
-from sb3_swarm.common.metadata import check_compatible, make_metadata, read_metadata
+from sb3_swarm.common.metadata import check_compatible, check_model_file, make_metadata
 from sb3_swarm.envs.config import SwarmConfig
 from sb3_swarm.mappo.policies import CENTRALIZED_VALUES, MAPPOPolicy, context_size
 
@@ -256,9 +256,7 @@ class MAPPO(PPO):
         fewer tasks than its ``max_tasks``.
         """
         if env is not None:
-            metadata = read_metadata(path if str(path).endswith(".zip") else f"{path}.zip")
-            if metadata is not None:
-                check_compatible(metadata, discrete_swarm_config_of(env, cls.__name__))
+            check_model_file(path, discrete_swarm_config_of(env, cls.__name__))
         return super().load(path, env=env, device=device, custom_objects=custom_objects,
                             print_system_info=print_system_info, force_reset=force_reset, **kwargs)
 
