@@ -26,6 +26,13 @@ def test_commit_bootstrap_and_bad_options():
                        bootstrap="commit", n_steps=5, policy_kwargs={"hidden": 32})
     model.learn(200)
     assert model._n_updates > 0
+    expected = LIA_MADDPG("MlpPolicy", small_env(), learning_starts=60, batch_size=8, seed=0,
+                          actor_update="expected", gumbel_temperature=0.3,
+                          policy_kwargs={"hidden": 32})
+    expected.learn(200)
+    assert expected._n_updates > 0
+    with pytest.raises(ValueError, match="actor_update"):
+        LIA_MADDPG("MlpPolicy", small_env(), actor_update="sometimes")
     with pytest.raises(ValueError, match="bootstrap"):
         LIA_MADDPG("MlpPolicy", small_env(), bootstrap="sometimes")
     with pytest.raises(ValueError, match="critic_input"):

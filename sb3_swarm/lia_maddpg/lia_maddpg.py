@@ -72,7 +72,11 @@ class LIA_MADDPG(OffPolicyAlgorithm):
         start and held for the episode, so exploring robots follow one perturbed target
         consistently instead of dithering
     :param exploration_epsilon: chance that a robot takes uniform random scores instead
-    :param gumbel_temperature: temperature of the straight-through Gumbel-softmax
+    :param actor_update: ``"gumbel"`` (the paper's discrete MADDPG: the critic's Q of a
+        straight-through Gumbel-softmax action) or ``"expected"`` (the expected Q over a
+        softmax of every task, each scored by the critic; T critic passes, no critic gradient)
+    :param gumbel_temperature: temperature of the Gumbel-softmax / softmax of the actor update
+    :param entropy_coefficient: entropy bonus of the ``"expected"`` actor update
     :param logit_regularization: weight of the squared-logit penalty of the actor loss
     :param policy_delay: actor and target updates every ``policy_delay`` critic updates
     :param max_grad_norm: gradient clipping of actor and critic
@@ -105,7 +109,8 @@ class LIA_MADDPG(OffPolicyAlgorithm):
                  lia_alpha: int = 10, lia_beta: float = -1.0,
                  exploration_sigma: float = 0.1, episode_noise_sigma: float = 0.0,
                  exploration_epsilon: float = 0.02,
-                 gumbel_temperature: float = 1.0, logit_regularization: float = 1e-3,
+                 actor_update: str = "gumbel", gumbel_temperature: float = 1.0,
+                 entropy_coefficient: float = 0.01, logit_regularization: float = 1e-3,
                  policy_delay: int = 1, max_grad_norm: float = 10.0,
                  prioritized_replay: bool = False, priority_alpha: float = 0.6,
                  priority_beta: float = 0.4, stats_window_size: int = 100,
@@ -131,7 +136,11 @@ class LIA_MADDPG(OffPolicyAlgorithm):
         self.lia_alpha, self.lia_beta = lia_alpha, lia_beta
         self.exploration_sigma, self.exploration_epsilon = exploration_sigma, exploration_epsilon
         self.episode_noise_sigma = episode_noise_sigma
+        if actor_update not in ("gumbel", "expected"):
+            raise ValueError(f"actor_update={actor_update!r}: must be 'gumbel' or 'expected'")
+        self.actor_update = actor_update
         self.gumbel_temperature = gumbel_temperature
+        self.entropy_coefficient = entropy_coefficient
         self.logit_regularization = logit_regularization
         self.policy_delay, self.max_grad_norm = policy_delay, max_grad_norm
         self.prioritized_replay = prioritized_replay
@@ -224,6 +233,32 @@ class LIA_MADDPG(OffPolicyAlgorithm):
         choice = scores.masked_fill(~self.view.valid_tasks(obs), -float("inf")).argmax(-1)
         return th.where(self.view.free(obs), choice, self.view.own_target(obs))
 
+    def _gumbel_q(self, obs, logits, actions, actions_onehot, distances, free) -> th.Tensor:
+        """Q of robot i's straight-through Gumbel-softmax action, the others' kept (MADDPG)."""
+        own = F.gumbel_softmax(logits, tau=self.gumbel_temperature, hard=True)
+        row_actions = th.where(free > 0, own.argmax(-1), actions)
+        own_onehot = th.where(free[..., None] > 0, own, actions_onehot)
+        context = self.critic.context(obs, actions, distances, row_actions, own_onehot)
+        return self.critic(obs, own_onehot, context)
+
+    def _expected_q(self, obs, logits, actions, distances, free) -> th.Tensor:
+        """Expected advantage of robot i under softmax(logits / temperature) over every task,
+        each task's Q evaluated by the critic with the others' actions kept, plus a small
+        entropy bonus; the critic is not differentiated."""
+        n_tasks = logits.shape[-1]
+        with th.no_grad():
+            values = []
+            for task in range(n_tasks):
+                row = th.where(free > 0, th.full_like(actions, task), actions)
+                row_onehot = F.one_hot(row, n_tasks).float()
+                context = self.critic.context(obs, actions, distances, row, row_onehot)
+                values.append(self.critic(obs, row_onehot, context))
+            q_all = th.stack(values, -1).masked_fill(~th.isfinite(logits), 0.0)
+            advantage = q_all - q_all.max(-1, keepdim=True).values
+        probs = th.softmax(logits / self.gumbel_temperature, -1)
+        entropy = -(probs * th.log(probs.clamp_min(1e-8))).sum(-1)
+        return (probs * advantage).sum(-1) + self.entropy_coefficient * entropy
+
     def train(self, gradient_steps: int, batch_size: int = 64) -> None:
         """Algorithm 1: critic on the Bellman target of eq. 18, actor through the critic."""
         self.policy.set_training_mode(True)
@@ -267,14 +302,13 @@ class LIA_MADDPG(OffPolicyAlgorithm):
 
             if self._n_updates % self.policy_delay == 0:
                 logits = self.actor.logits(obs)
-                own = F.gumbel_softmax(logits, tau=self.gumbel_temperature, hard=True)
-                own_actions = own.argmax(-1)
-                row_actions = th.where(free > 0, own_actions, actions)
-                own_onehot = th.where(free[..., None] > 0, own, actions_onehot)
-                context = self.critic.context(obs, actions, distances, row_actions, own_onehot)
-                actor_q = self.critic(obs, own_onehot, context)
+                if self.actor_update == "expected":
+                    actor_objective = self._expected_q(obs, logits, actions, distances, free)
+                else:
+                    actor_objective = self._gumbel_q(obs, logits, actions, actions_onehot,
+                                                     distances, free)
                 finite_logits = logits.masked_fill(~th.isfinite(logits), 0.0)
-                actor_loss = -(actor_q * free).sum() / free.sum().clamp_min(1.0) \
+                actor_loss = -(actor_objective * free).sum() / free.sum().clamp_min(1.0) \
                     + self.logit_regularization * finite_logits.pow(2).mean()
                 self.actor.optimizer.zero_grad()
                 actor_loss.backward()
