@@ -8,8 +8,12 @@ from sb3_swarm.envs import SwarmTaskAllocationEnv, env, parallel_env
 
 @pytest.mark.parametrize("action_type", ["discrete", "continuous"])
 def test_parallel_api(action_type):
-    parallel_api_test(parallel_env(n_robots=6, n_tasks=3, max_tasks=4, action_type=action_type),
-                      num_cycles=200)
+    par = parallel_env(n_robots=6, n_tasks=3, max_tasks=4, action_type=action_type)
+    parallel_api_test(par, num_cycles=200)  # raises on any API violation
+    assert par.max_cycles == 200 and par.config.max_cycles == 200  # the test's setter took
+    obs, infos = par.reset(seed=1)
+    assert set(obs) == set(par.possible_agents) == set(infos)
+    assert all(par.observation_space(a).contains(o) for a, o in obs.items())
     parallel_seed_test(lambda: parallel_env(n_robots=6, n_tasks=3, action_type=action_type))
 
 

@@ -15,11 +15,11 @@ from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedul
 from stable_baselines3.common.utils import polyak_update
 from torch.nn import functional as F
 
+from sb3_swarm.common.loading import SwarmLoadMixin
 from sb3_swarm.common.metadata import (
     ModelMismatchError,
     check_compatible,
-    check_model_file,
-    make_metadata,
+        make_metadata,
 )
 from sb3_swarm.envs.config import SwarmConfig
 from sb3_swarm.lia_maddpg.buffers import JointReplayBuffer, JointSamples
@@ -42,7 +42,7 @@ def swarm_config_of(env) -> SwarmConfig:
     return config
 
 
-class LIA_MADDPG(OffPolicyAlgorithm):
+class LIA_MADDPG(SwarmLoadMixin, OffPolicyAlgorithm):
     """LIA_MADDPG (paper section 3): a shared deterministic actor over task scores and a
     shared critic G(o_i, a_i, phi_i(o), phi_i(a)) on the locally related robots.
 
@@ -192,18 +192,8 @@ class LIA_MADDPG(OffPolicyAlgorithm):
         self.view = self.policy.view
 
     @classmethod
-    def load(cls, path, env: GymEnv | None = None, device: th.device | str = "auto",
-             custom_objects: dict[str, Any] | None = None, print_system_info: bool = False,
-             force_reset: bool = True, **kwargs: Any):
-        """Load a model; with ``env``, refuse one it does not fit, saying what differs.
-
-        A model trained at one N runs (and continues training) at another N, and with
-        fewer tasks than its ``max_tasks``.
-        """
-        if env is not None:
-            check_model_file(path, swarm_config_of(env))
-        return super().load(path, env=env, device=device, custom_objects=custom_objects,
-                            print_system_info=print_system_info, force_reset=force_reset, **kwargs)
+    def _swarm_config_of(cls, env) -> SwarmConfig:
+        return swarm_config_of(env)
 
     # ------------------------------------------------------------------ acting
     def _sample_action(self, learning_starts: int, action_noise=None,

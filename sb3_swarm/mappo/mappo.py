@@ -26,7 +26,8 @@ from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedul
 from stable_baselines3.common.utils import explained_variance, obs_as_tensor
 from stable_baselines3.common.vec_env import VecEnv, unwrap_vec_normalize
 
-from sb3_swarm.common.metadata import check_compatible, check_model_file, make_metadata
+from sb3_swarm.common.loading import SwarmLoadMixin
+from sb3_swarm.common.metadata import check_compatible, make_metadata
 from sb3_swarm.envs.config import SwarmConfig
 from sb3_swarm.mappo.policies import CENTRALIZED_VALUES, MAPPOPolicy, context_size
 
@@ -118,7 +119,7 @@ class MAPPORolloutBuffer(RolloutBuffer):
         return MAPPORolloutSamples(*tuple(map(self.to_torch, data)))
 
 
-class MAPPO(PPO):
+class MAPPO(SwarmLoadMixin, PPO):
     """MAPPO: PPO with a shared actor on o_i and a centralised value function.
 
     ``centralized_value="global"`` (MAPPO) feeds the value head o_i with the mean and max
@@ -247,18 +248,8 @@ class MAPPO(PPO):
         self.n_robots = config.n_robots
 
     @classmethod
-    def load(cls, path, env: GymEnv | None = None, device: th.device | str = "auto",
-             custom_objects: dict[str, Any] | None = None, print_system_info: bool = False,
-             force_reset: bool = True, **kwargs: Any):
-        """Load a model; with ``env``, refuse one it does not fit, saying what differs.
-
-        A model trained at one N runs (and continues training) at another N, and with
-        fewer tasks than its ``max_tasks``.
-        """
-        if env is not None:
-            check_model_file(path, discrete_swarm_config_of(env, cls.__name__))
-        return super().load(path, env=env, device=device, custom_objects=custom_objects,
-                            print_system_info=print_system_info, force_reset=force_reset, **kwargs)
+    def _swarm_config_of(cls, env) -> SwarmConfig:
+        return discrete_swarm_config_of(env, cls.__name__)
 
     # ------------------------------------------------------------------ rollouts
     def _joint(self, obs: th.Tensor) -> th.Tensor:

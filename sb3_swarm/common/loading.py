@@ -1,0 +1,32 @@
+"""``load`` for this project's SB3 algorithms: a mismatched env is refused, saying what differs."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import torch as th
+
+from sb3_swarm.common.metadata import check_model_file
+from sb3_swarm.envs.config import SwarmConfig
+
+
+class SwarmLoadMixin:
+    """Put before the SB3 base class; subclasses give ``_swarm_config_of(env)``."""
+
+    @classmethod
+    def _swarm_config_of(cls, env) -> SwarmConfig:
+        raise NotImplementedError
+
+    @classmethod
+    def load(cls, path, env=None, device: th.device | str = "auto",
+             custom_objects: dict[str, Any] | None = None, print_system_info: bool = False,
+             force_reset: bool = True, **kwargs: Any):
+        """Load a model; with ``env``, refuse one it does not fit, saying what differs.
+
+        A model trained at one N runs (and continues training) at another N, and with
+        fewer tasks than its ``max_tasks``.
+        """
+        if env is not None:
+            check_model_file(path, cls._swarm_config_of(env))
+        return super().load(path, env=env, device=device, custom_objects=custom_objects,
+                            print_system_info=print_system_info, force_reset=force_reset, **kwargs)
