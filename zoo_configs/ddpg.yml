@@ -24,6 +24,7 @@ N30-M5:
   policy_kwargs: "dict(net_arch=[128, 128])"   # paper: 2 x 128
   env_kwargs:
     reward_mode: utility
+    phi3: 0.0                 # the project's reward (see lia_maddpg.yml)
 
 N60-M10:
   policy: MlpPolicy
@@ -42,3 +43,4 @@ N60-M10:
   policy_kwargs: "dict(net_arch=[128, 128])"   # paper: 2 x 128
   env_kwargs:
     reward_mode: utility
+    phi3: 0.0                 # the project's reward (see lia_maddpg.yml)

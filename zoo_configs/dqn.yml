@@ -5,11 +5,12 @@
 # timesteps = robot transitions; one VecEnv step is N of them (train_freq: 1 trains once per
 # swarm step). n_envs is the number of swarm copies.
 # Paper's values: 2 x 128 network and Adam 1e-3. The rest are this project's starting
-# values; n_timesteps are provisional budgets, not yet measured to plateau on 2 cores.
+# values. n_timesteps: at 150k (62 s on one core at N30-M5) validation NATU was still rising
+# (-1.15 -> -0.69), so the budgets are 4x / 3x that (about 4 minutes each on one core).
 
 N30-M5:
   policy: MlpPolicy
-  n_timesteps: 150000
+  n_timesteps: 600000
   n_envs: 1
   learning_rate: 1.0e-3       # paper: Adam 1e-3
   buffer_size: 100000
@@ -24,10 +25,11 @@ N30-M5:
   policy_kwargs: "dict(net_arch=[128, 128])"   # paper: 2 x 128
   env_kwargs:
     reward_mode: utility
+    phi3: 0.0                 # the project's reward (see lia_maddpg.yml)
 
 N60-M10:
   policy: MlpPolicy
-  n_timesteps: 300000
+  n_timesteps: 900000
   n_envs: 1
   learning_rate: 1.0e-3       # paper
   buffer_size: 200000
@@ -42,3 +44,4 @@ N60-M10:
   policy_kwargs: "dict(net_arch=[128, 128])"   # paper: 2 x 128
   env_kwargs:
     reward_mode: utility
+    phi3: 0.0                 # the project's reward (see lia_maddpg.yml)

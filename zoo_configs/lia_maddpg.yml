@@ -26,6 +26,8 @@ N30-M5:
   gradient_steps: 1
   exploration_sigma: 0.1
   exploration_epsilon: 0.02
+  actor_update: expected      # tuned: expected Q over a softmax of every task (see N60-M10)
+  gumbel_temperature: 0.3
   policy_kwargs: "dict(hidden=128, n_hidden=2)"   # paper: 2 x 128
   env_kwargs:
     reward_mode: utility
@@ -37,7 +39,10 @@ N60-M10:
   # (about -1 per excess robot per step against at most 10 per binding) and taught robots to
   # avoid every popular task, so phi3 = 0 (the reward is then exactly phi1 x utility);
   # gamma = 1 because the utility is undiscounted; 25-step returns because one-step TD with
-  # eta = 0.01 carried the binding reward back too slowly (0.09 -> 0.30 NATU at equal budget).
+  # eta = 0.01 carried the binding reward back too slowly (0.09 -> 0.30 NATU at equal budget);
+  # actor_update = expected (the actor maximises the critic's Q averaged over a softmax of every
+  # task) instead of the paper's straight-through Gumbel-softmax: at 120k timesteps it reached
+  # held-out NATU 0.553 vs 0.422 for Gumbel at 420k (policies/lia_maddpg-N60-M10.md).
   policy: MlpPolicy
   n_timesteps: 420000         # 7000 swarm steps x 60 robots
   n_envs: 1
@@ -53,6 +58,8 @@ N60-M10:
   gradient_steps: 1
   exploration_sigma: 0.1
   exploration_epsilon: 0.02
+  actor_update: expected      # tuned: expected Q over a softmax of every task (see N60-M10)
+  gumbel_temperature: 0.3
   policy_kwargs: "dict(hidden=128, n_hidden=2)"   # paper: 2 x 128
   env_kwargs:
     reward_mode: utility

@@ -7,9 +7,9 @@
 #
 # Which values are the paper's: learning_rate (critic Adam 1e-3), actor_learning_rate (actor
 # Adam 2e-3), tau (soft update eta = 0.01) and the 2 x 128 networks (policy_kwargs) are the
-# paper's. gamma, n_steps, batch_size, exploration_* and the budgets are this project's
-# starting values: the lead engineer is tuning them and will overwrite them here.
-# n_timesteps are provisional budgets, not yet measured to plateau on 2 cores.
+# paper's. Everything else is LIA_MADDPG's tuned entry (zoo_configs/lia_maddpg.yml: gamma 1,
+# 25-step returns, phi3 = 0, the expected-Q actor update), so that the two differ only in the
+# critic's input (Table II's LIA vs no-LIA).
 
 N30-M5:
   policy: MlpPolicy
@@ -20,17 +20,20 @@ N30-M5:
   actor_learning_rate: 2.0e-3 # paper: actor Adam 2e-3
   tau: 0.01                   # paper: eta = 0.01
   batch_size: 32              # swarm steps per gradient step (32 x 30 transitions)
-  gamma: 0.99
+  gamma: 1.0
   n_steps: 25                 # n-step returns over swarm steps
-  learning_starts: 4500       # timesteps: one 150-step episode of random scores
+  learning_starts: 3000       # timesteps: 100 swarm steps of uniform random scores
   buffer_size: 100000         # timesteps
   train_freq: 1
   gradient_steps: 1
   exploration_sigma: 0.1
   exploration_epsilon: 0.02
+  actor_update: expected
+  gumbel_temperature: 0.3
   policy_kwargs: "dict(hidden=128, n_hidden=2)"   # paper: 2 x 128
   env_kwargs:
     reward_mode: utility
+    phi3: 0.0
 
 N60-M10:
   policy: MlpPolicy
@@ -41,14 +44,17 @@ N60-M10:
   actor_learning_rate: 2.0e-3 # paper
   tau: 0.01                   # paper
   batch_size: 32
-  gamma: 0.99
+  gamma: 1.0
   n_steps: 25
-  learning_starts: 9000       # timesteps: one episode of random scores
+  learning_starts: 6000       # timesteps: 100 swarm steps of uniform random scores
   buffer_size: 300000
   train_freq: 1
   gradient_steps: 1
   exploration_sigma: 0.1
   exploration_epsilon: 0.02
+  actor_update: expected
+  gumbel_temperature: 0.3
   policy_kwargs: "dict(hidden=128, n_hidden=2)"   # paper: 2 x 128
   env_kwargs:
     reward_mode: utility
+    phi3: 0.0

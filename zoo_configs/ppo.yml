@@ -22,6 +22,7 @@ N30-M5:
   policy_kwargs: "dict(net_arch=dict(pi=[128, 128], vf=[128, 128]))"
   env_kwargs:
     reward_mode: utility
+    phi3: 0.0                 # the project's reward (see lia_maddpg.yml)
 
 N60-M10:
   policy: MlpPolicy
@@ -38,3 +39,4 @@ N60-M10:
   policy_kwargs: "dict(net_arch=dict(pi=[128, 128], vf=[128, 128]))"
   env_kwargs:
     reward_mode: utility
+    phi3: 0.0                 # the project's reward (see lia_maddpg.yml)
