@@ -70,7 +70,9 @@ def _default_algorithms() -> dict[str, ZooAlgorithm]:
     from stable_baselines3 import DDPG, DQN, PPO
 
     from sb3_swarm.lia_maddpg import LIA_MADDPG
+    from sb3_swarm.linda_qmix import LINDA_QMIX
     from sb3_swarm.mappo import LIA_MAPPO, MAPPO, sample_mappo_params
+    from sb3_swarm.qmix import QMIX
 
     return {
         "lia_maddpg": ZooAlgorithm(LIA_MADDPG, "continuous", sample_lia_maddpg_params, _identity),
@@ -81,6 +83,8 @@ def _default_algorithms() -> dict[str, ZooAlgorithm]:
         "ppo": ZooAlgorithm(PPO, "discrete"),  # IPPO
         "mappo": ZooAlgorithm(MAPPO, "discrete", sample_mappo_params, _identity),
         "lia_mappo": ZooAlgorithm(LIA_MAPPO, "discrete", sample_mappo_params, _identity),
+        "qmix": ZooAlgorithm(QMIX, "discrete"),
+        "linda_qmix": ZooAlgorithm(LINDA_QMIX, "discrete"),
     }
 
 

@@ -1,0 +1,169 @@
+"""LINDA awareness (Cao et al. 2021) over each robot's alpha nearest neighbours, for QMIX.
+
+Robot i encodes, for each neighbour slot k of its own observation, a Gaussian awareness
+vector ``c_ik ~ N(mu_ik, sigma_ik)`` from o_i (LINDA uses a recurrent trajectory encoding;
+here the observation, which already holds the neighbours' relative state and previous
+targets). The agent network sees the concatenated awareness of the ``alpha`` slots, so its
+input does not grow with N. An inference network ``q(c_ik | o_i, o_k)`` that sees neighbour
+k's own observation (its private task rewards among them) is fitted with
+``KL(p(c_ik | o_i) || q(c_ik | o_i, o_k))``, which pulls the awareness towards what o_k
+tells about k. Cost is O(B N alpha) network evaluations; finding k in the joint batch
+takes one (B, N, N) distance top-k, no network over all pairs.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import torch as th
+from gymnasium import spaces
+from stable_baselines3.common.type_aliases import Schedule
+from torch import nn
+
+from sb3_swarm.lia import pairwise_distances
+from sb3_swarm.lia_maddpg.policies import ObservationView
+from sb3_swarm.qmix.policies import AgentQNetwork, QMIXPolicy
+
+LOG_STD_RANGE = (-5.0, 2.0)
+
+
+def slot_width(max_tasks: int) -> int:
+    """Width of one neighbour block: relative position and velocity, previous-target
+    one-hot over ``max_tasks`` plus "none", valid."""
+    return 4 + max_tasks + 2
+
+
+def neighbor_slots(view: ObservationView, obs: th.Tensor) -> tuple[th.Tensor, th.Tensor]:
+    """(..., alpha, slot_width) neighbour blocks of the observation and their (..., alpha)
+    valid flags."""
+    width = slot_width(view.max_tasks)
+    start = view.neighbors_start
+    slots = obs[..., start:start + view.alpha * width].unflatten(-1, (view.alpha, width))
+    return slots, slots[..., -1] > 0.5
+
+
+def neighbor_indices(view: ObservationView, obs: th.Tensor) -> th.Tensor:
+    """(B, N, min(alpha, N - 1)) index of the robot in each neighbour slot of (B, N, obs_dim)
+    swarm steps: slot k holds the k-th nearest other robot of the same copy."""
+    n = obs.shape[1]
+    distances = pairwise_distances(view.positions(obs))
+    distances = distances + th.diag(th.full((n,), float("inf"), device=obs.device))
+    return distances.topk(min(view.alpha, n - 1), dim=-1, largest=False).indices
+
+
+def gaussian(params: th.Tensor) -> tuple[th.Tensor, th.Tensor]:
+    """Mean and clamped log-std of a (..., 2 d) Gaussian head."""
+    mean, log_std = params.chunk(2, dim=-1)
+    return mean, log_std.clamp(*LOG_STD_RANGE)
+
+
+class AwareQNetwork(nn.Module):
+    """Awareness encoder p(c_ik | o_i) over the neighbour slots, the agent Q network on
+    (o_i, [c_i1 ... c_i alpha]) (invalid slots give zero awareness), and the inference
+    network q(c_ik | o_i, o_k) of the KL term (used in training only)."""
+
+    def __init__(self, view: ObservationView, obs_dim: int, hidden: int, n_hidden: int,
+                 normalization: str, arch: str, awareness_dim: int, awareness_hidden: int) -> None:
+        super().__init__()
+        self.view, self.awareness_dim = view, awareness_dim
+        self.own = nn.Linear(obs_dim, awareness_hidden)
+        self.encoder = nn.Sequential(nn.Linear(awareness_hidden + slot_width(view.max_tasks),
+                                               awareness_hidden),
+                                     nn.ReLU(), nn.Linear(awareness_hidden, 2 * awareness_dim))
+        self.q = AgentQNetwork(view, obs_dim, hidden, n_hidden, normalization, arch,
+                               extra_dim=view.alpha * awareness_dim)
+        self.teammate = nn.Linear(obs_dim, awareness_hidden)
+        self.inference = nn.Sequential(
+            nn.Linear(2 * awareness_hidden + slot_width(view.max_tasks), awareness_hidden),
+            nn.ReLU(), nn.Linear(awareness_hidden, 2 * awareness_dim))
+
+    def awareness(self, obs: th.Tensor) -> tuple[th.Tensor, th.Tensor, th.Tensor, th.Tensor]:
+        """Embedding of o_i (..., H), awareness mean and log-std (..., alpha, d), valid slots."""
+        own = th.relu(self.own(obs))
+        slots, valid = neighbor_slots(self.view, obs)
+        inputs = th.cat([own[..., None, :].expand(*slots.shape[:-1], own.shape[-1]), slots], -1)
+        mean, log_std = gaussian(self.encoder(inputs))
+        return own, mean, log_std, valid
+
+    def q_values(self, obs: th.Tensor, awareness: th.Tensor, valid: th.Tensor) -> th.Tensor:
+        """(..., max_tasks) Q-values given (..., alpha, d) awareness vectors."""
+        return self.q(obs, (awareness * valid[..., None]).flatten(-2))
+
+    def forward(self, obs: th.Tensor) -> th.Tensor:
+        """Q-values with the mean awareness (acting and targets)."""
+        _, mean, _, valid = self.awareness(obs)
+        return self.q_values(obs, mean, valid)
+
+    def awareness_kl(self, obs: th.Tensor, own: th.Tensor, mean: th.Tensor,
+                     log_std: th.Tensor, valid: th.Tensor) -> th.Tensor:
+        """Mean ``KL(p(c_ik | o_i) || q(c_ik | o_i, o_k))`` over the valid neighbour slots of
+        the free robots of (B, N, obs_dim) swarm steps (outputs of :meth:`awareness`)."""
+        nearest = neighbor_indices(self.view, obs)
+        n, k = obs.shape[1], nearest.shape[-1]
+        teammates = th.relu(self.teammate(obs))  # (B, N, H), once per robot
+        gathered = th.gather(teammates[:, None].expand(-1, n, -1, -1), 2,
+                             nearest[..., None].expand(-1, -1, -1, teammates.shape[-1]))
+        slots, _ = neighbor_slots(self.view, obs)
+        inputs = th.cat([own[:, :, None].expand(-1, -1, k, -1), gathered, slots[:, :, :k]], -1)
+        q_mean, q_log_std = gaussian(self.inference(inputs))
+        p_mean, p_log_std = mean[:, :, :k], log_std[:, :, :k]
+        kl = (q_log_std - p_log_std + ((2 * p_log_std).exp() + (p_mean - q_mean).pow(2))
+              / (2 * (2 * q_log_std).exp()) - 0.5).sum(-1)
+        weight = valid[:, :, :k].float() * self.view.free(obs)[..., None].float()
+        return (kl * weight).sum() / weight.sum().clamp_min(1.0)
+
+
+class LINDAPolicy(QMIXPolicy):
+    """:class:`QMIXPolicy` whose agent network is :class:`AwareQNetwork`.
+
+    Parameters
+    ----------
+    awareness_dim
+        Size of one awareness vector c_ik (LINDA: 3 to 8).
+    awareness_hidden
+        Width of the awareness encoder and of the inference network.
+    kl_coefficient
+        Weight of the awareness KL in the loss (LINDA's lambda).
+    (others)
+        As :class:`QMIXPolicy`.
+    """
+
+    def __init__(self, observation_space: spaces.Box, action_space: spaces.Discrete,
+                 lr_schedule: Schedule, max_tasks: int, obs_alpha: int, hidden: int = 128,
+                 n_hidden: int = 2, q_arch: str = "per_task", normalization: str = "layer",
+                 state_embed: int = 64, mixing_embed: int = 32, hypernet_embed: int = 64,
+                 awareness_dim: int = 4, awareness_hidden: int = 64, kl_coefficient: float = 1e-3,
+                 optimizer_class: type[th.optim.Optimizer] = th.optim.Adam,
+                 optimizer_kwargs: dict[str, Any] | None = None) -> None:
+        if obs_alpha < 1:
+            raise ValueError("LINDA builds awareness of the neighbours in the observation: the "
+                             f"env needs alpha >= 1, got alpha={obs_alpha}")
+        if awareness_dim < 1 or kl_coefficient < 0:
+            raise ValueError(f"awareness_dim={awareness_dim!r} must be >= 1 and "
+                             f"kl_coefficient={kl_coefficient!r} >= 0")
+        self.awareness_dim, self.awareness_hidden = awareness_dim, awareness_hidden
+        self.kl_coefficient = kl_coefficient
+        super().__init__(observation_space, action_space, lr_schedule, max_tasks, obs_alpha,
+                         hidden, n_hidden, q_arch, normalization, state_embed, mixing_embed,
+                         hypernet_embed, optimizer_class, optimizer_kwargs)
+
+    def _make_q_net(self) -> AwareQNetwork:
+        return AwareQNetwork(self.view, self.obs_dim, self.hidden, self.n_hidden,
+                             self.normalization, self.q_arch, self.awareness_dim,
+                             self.awareness_hidden)
+
+    def _get_constructor_parameters(self) -> dict[str, Any]:
+        data = super()._get_constructor_parameters()
+        data.update(awareness_dim=self.awareness_dim, awareness_hidden=self.awareness_hidden,
+                    kl_coefficient=self.kl_coefficient)
+        return data
+
+    def training_q(self, obs: th.Tensor) -> tuple[th.Tensor, th.Tensor]:
+        """Q-values with sampled awareness (reparameterised) and the weighted awareness KL."""
+        own, mean, log_std, valid = self.q_net.awareness(obs)
+        sample = mean + log_std.exp() * th.randn_like(mean)
+        kl = self.q_net.awareness_kl(obs, own, mean, log_std, valid)
+        return self.q_net.q_values(obs, sample, valid), self.kl_coefficient * kl
+
+
+MlpPolicy = LINDAPolicy

@@ -1,0 +1,233 @@
+"""QMIX (Rashid et al. 2018) on the joint replay buffer: a baseline of the paper's Table I."""
+
+from __future__ import annotations
+
+import warnings
+from typing import Any, ClassVar, TypeVar
+
+import numpy as np
+import torch as th
+from gymnasium import spaces
+from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
+from stable_baselines3.common.policies import BasePolicy
+from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedule
+from stable_baselines3.common.utils import LinearSchedule, polyak_update
+from stable_baselines3.common.vec_env import unwrap_vec_normalize
+
+from sb3_swarm.common.loading import SwarmLoadMixin
+from sb3_swarm.common.metadata import check_compatible, make_metadata
+from sb3_swarm.envs.config import SwarmConfig
+from sb3_swarm.lia_maddpg import LIA_MADDPG
+from sb3_swarm.lia_maddpg.buffers import JointReplayBuffer, JointSamples
+from sb3_swarm.mappo.mappo import discrete_swarm_config_of
+from sb3_swarm.qmix.policies import QMIXPolicy, masked_q
+
+SelfQMIX = TypeVar("SelfQMIX", bound="QMIX")
+
+
+class QMIX(SwarmLoadMixin, OffPolicyAlgorithm):
+    """QMIX: a shared agent Q network, a monotonic mixer of the free robots' Q-values into
+    Q_tot (:class:`~sb3_swarm.qmix.policies.MonotonicMixer`, any N), double-Q targets.
+
+    The team reward of a swarm step is the sum of its robots' rewards; Q_tot regresses on
+    ``sum_i r_i + gamma^k Q_tot'(s', argmax_a' Q_i(o'_i, a'))`` (the argmax of the online
+    agent network, valued by the target networks). Bound robots are out of the mix: their
+    effective action is their target and their Q-values get no gradient. The TD error is
+    divided by N, so the loss is in per-robot units at every swarm size.
+
+    Units as in SB3 (DESIGN §4): ``total_timesteps``, ``learning_starts``, ``buffer_size``
+    and ``target_update_interval`` count robot transitions; ``batch_size`` counts sampled
+    swarm steps (each N transitions).
+
+    :param policy: ``"MlpPolicy"`` or a :class:`QMIXPolicy` subclass
+    :param env: a swarm VecEnv from :func:`sb3_swarm.make_swarm_vec_env` with
+        ``action_type="discrete"`` (no observation normalisation)
+    :param learning_rate: Adam learning rate of agent network and mixer (QMIX: 5e-4)
+    :param buffer_size: replay capacity in robot transitions
+    :param learning_starts: robot transitions collected with uniform valid tasks first
+    :param batch_size: sampled swarm steps per gradient step (QMIX: 32 episodes)
+    :param tau: target update coefficient (1.0: hard copies, as QMIX)
+    :param gamma: discount factor
+    :param train_freq: update every ``train_freq`` VecEnv steps
+    :param gradient_steps: gradient steps per update (-1: as many as VecEnv steps collected)
+    :param n_steps: rewards summed over up to ``n_steps`` swarm steps before bootstrapping
+    :param target_update_interval: timesteps between target updates
+    :param exploration_fraction: share of the training over which epsilon decays
+    :param exploration_initial_eps: initial chance that a robot takes a uniform valid task
+    :param exploration_final_eps: final epsilon (QMIX: 0.05)
+    :param max_grad_norm: gradient-norm clip (QMIX: 10)
+    :param stats_window_size: episodes averaged in the rollout logs
+    :param tensorboard_log: tensorboard folder (None: no logging)
+    :param policy_kwargs: extra :class:`QMIXPolicy` arguments (``hidden``, ``q_arch``, ...)
+    :param verbose: 0 silent, 1 info, 2 debug
+    :param seed: random seed of the networks, the exploration and the buffer sampling
+    :param device: torch device
+    :param _init_setup_model: build the networks at construction
+    """
+
+    policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {"MlpPolicy": QMIXPolicy}
+    #: The name this class's zips carry.
+    algo_name: ClassVar[str] = "qmix"
+    policy: QMIXPolicy
+    replay_buffer: JointReplayBuffer
+    exploration_schedule: Schedule
+
+    def __init__(self, policy: str | type[QMIXPolicy], env: GymEnv | str,
+                 learning_rate: float | Schedule = 5e-4, buffer_size: int = 1_000_000,
+                 learning_starts: int = 10_000, batch_size: int = 32, tau: float = 1.0,
+                 gamma: float = 0.99, train_freq: int | tuple[int, str] = 1,
+                 gradient_steps: int = 1, n_steps: int = 1, target_update_interval: int = 10_000,
+                 exploration_fraction: float = 0.3, exploration_initial_eps: float = 1.0,
+                 exploration_final_eps: float = 0.05, max_grad_norm: float = 10.0,
+                 stats_window_size: int = 100, tensorboard_log: str | None = None,
+                 policy_kwargs: dict[str, Any] | None = None, verbose: int = 0,
+                 seed: int | None = None, device: th.device | str = "auto",
+                 _init_setup_model: bool = True) -> None:
+        if env is not None and not isinstance(env, str):
+            discrete_swarm_config_of(env, type(self).__name__)
+        super().__init__(policy, env, learning_rate, buffer_size, learning_starts, batch_size,
+                         tau, gamma, train_freq, gradient_steps, action_noise=None,
+                         replay_buffer_class=JointReplayBuffer, policy_kwargs=policy_kwargs,
+                         stats_window_size=stats_window_size, tensorboard_log=tensorboard_log,
+                         verbose=verbose, device=device, seed=seed, sde_support=False,
+                         supported_action_spaces=(spaces.Discrete,), support_multi_env=True)
+        if not 0.0 <= exploration_final_eps <= exploration_initial_eps <= 1.0:
+            raise ValueError("exploration epsilons must satisfy 0 <= exploration_final_eps <= "
+                             f"exploration_initial_eps <= 1, got {exploration_final_eps} and "
+                             f"{exploration_initial_eps}")
+        if not isinstance(target_update_interval, int) or target_update_interval < 1:
+            raise ValueError(f"target_update_interval={target_update_interval!r}: must be an "
+                             "integer >= 1 (timesteps)")
+        self.n_steps = n_steps
+        self.target_update_interval = target_update_interval
+        self.exploration_fraction = exploration_fraction
+        self.exploration_initial_eps = exploration_initial_eps
+        self.exploration_final_eps = exploration_final_eps
+        self.exploration_rate = exploration_initial_eps
+        self.max_grad_norm = max_grad_norm
+        self._n_calls = 0
+        if _init_setup_model:
+            self._setup_model()
+
+    # ------------------------------------------------------------------ setup
+    def _swarm_config(self) -> SwarmConfig:
+        config = discrete_swarm_config_of(self.env, type(self).__name__)
+        normalizer = unwrap_vec_normalize(self.env)
+        if normalizer is not None and getattr(normalizer, "norm_obs", False):
+            raise ValueError(f"{type(self).__name__} reads positions and task flags from the raw "
+                             "observations: use VecNormalize(norm_obs=False)")
+        return config
+
+    def _setup_model(self) -> None:
+        saved = getattr(self, "swarm_metadata", None)
+        if self.env is not None:
+            config = self._swarm_config()
+            if saved is not None:
+                check_compatible(saved, config)
+            else:
+                self.swarm_metadata = make_metadata(self.algo_name, config)
+            self.n_robots = config.n_robots
+        elif saved is None:
+            raise ValueError(f"{type(self).__name__} needs a swarm env to build its model")
+        self.policy_kwargs = {**self.policy_kwargs, "max_tasks": self.swarm_metadata["max_tasks"],
+                              "obs_alpha": self.swarm_metadata["alpha"]}
+        self.replay_buffer_kwargs = {"n_robots": self.n_robots, "n_steps": self.n_steps,
+                                     "gamma": self.gamma}
+        with warnings.catch_warnings():
+            # SB3 warns that it does not set up n-step returns itself: the joint buffer does
+            warnings.filterwarnings("ignore", message=".*n_steps.*is ignored")
+            super()._setup_model()
+        self.view = self.policy.view
+        self.exploration_schedule = LinearSchedule(
+            self.exploration_initial_eps, self.exploration_final_eps, self.exploration_fraction)
+
+    @classmethod
+    def _swarm_config_of(cls, env) -> SwarmConfig:
+        return discrete_swarm_config_of(env, cls.__name__)
+
+    # ------------------------------------------------------------------ acting
+    def _sample_action(self, learning_starts: int, action_noise=None,
+                       n_envs: int = 1) -> tuple[np.ndarray, np.ndarray]:
+        """A uniform valid task per robot during warm-up, then epsilon-greedy per robot."""
+        valid = self.view.valid_tasks(th.as_tensor(self._last_obs)).cpu().numpy()
+        uniform = np.where(valid, np.random.random(valid.shape), -1.0).argmax(-1)
+        explore = np.random.random(n_envs) < self.exploration_rate
+        if self.num_timesteps < learning_starts:
+            return uniform, uniform
+        greedy, _ = self.predict(self._last_obs, deterministic=True)
+        actions = np.where(explore, uniform, greedy)
+        return actions, actions
+
+    def _on_step(self) -> None:
+        """After each VecEnv step: target update every ``target_update_interval`` timesteps,
+        epsilon from its schedule."""
+        self._n_calls += 1
+        if self._n_calls % max(self.target_update_interval // self.n_envs, 1) == 0:
+            for online, target in self.policy.target_pairs():
+                polyak_update(online.parameters(), target.parameters(), self.tau)
+        self.exploration_rate = self.exploration_schedule(self._current_progress_remaining)
+        self.logger.record("rollout/exploration_rate", self.exploration_rate)
+
+    # ------------------------------------------------------------------ training
+    def _effective_actions(self, obs: th.Tensor, actions: th.Tensor) -> th.Tensor:
+        """(B, N) task each robot acts on: the sent one if free, else its target."""
+        return th.where(self.view.free(obs), actions, self.view.own_target(obs))
+
+    def train(self, gradient_steps: int, batch_size: int = 32) -> None:
+        """TD regression of Q_tot on the team reward with double-Q targets."""
+        self.policy.set_training_mode(True)
+        self._update_learning_rate(self.policy.optimizer)
+        losses, auxiliary, q_totals = [], [], []
+        for _ in range(gradient_steps):
+            self._n_updates += 1
+            data: JointSamples = self.replay_buffer.sample(batch_size)
+            obs, next_obs = data.observations, data.next_observations
+            free = self.view.free(obs).float()
+            actions = self._effective_actions(obs, data.actions[..., 0].long())
+            with th.no_grad():
+                next_free = self.view.free(next_obs).float()
+                policy = self.policy
+                next_actions = masked_q(self.view, next_obs, policy.q_net(next_obs)).argmax(-1)
+                next_q = policy.q_net_target(next_obs).gather(-1, next_actions[..., None])[..., 0]
+                next_total = policy.mixer_target(next_q, next_obs, next_free)
+                # a swarm step with every robot bound has no future (the episode ended)
+                continues = (1.0 - data.terminated) * (next_free.sum(1) > 0).float()
+                target = data.rewards.sum(1) + data.discounts * continues * next_total
+            q_all, aux_loss = self.policy.training_q(obs)
+            chosen = q_all.gather(-1, actions[..., None])[..., 0]
+            q_total = self.policy.mixer(chosen, obs, free)
+            td = (q_total - target) / obs.shape[1]
+            loss = (data.weights * td.pow(2)).mean()
+            if aux_loss is not None:
+                loss = loss + aux_loss
+                auxiliary.append(aux_loss.item())
+            self.policy.optimizer.zero_grad()
+            loss.backward()
+            th.nn.utils.clip_grad_norm_(self.policy.trained_parameters(), self.max_grad_norm)
+            self.policy.optimizer.step()
+            losses.append(loss.item())
+            q_totals.append(q_total.mean().item())
+
+        self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
+        self.logger.record("train/loss", float(np.mean(losses)))
+        self.logger.record("train/q_total", float(np.mean(q_totals)))
+        if auxiliary:
+            self.logger.record("train/auxiliary_loss", float(np.mean(auxiliary)))
+
+    def learn(self: SelfQMIX, total_timesteps: int, callback: MaybeCallback = None,
+              log_interval: int = 4, tb_log_name: str | None = None,
+              reset_num_timesteps: bool = True, progress_bar: bool = False) -> SelfQMIX:
+        return super().learn(total_timesteps=total_timesteps, callback=callback,
+                             log_interval=log_interval,
+                             tb_log_name=tb_log_name or self.algo_name.upper(),
+                             reset_num_timesteps=reset_num_timesteps, progress_bar=progress_bar)
+
+    # ------------------------------------------------------------------ save / load
+    #: The joint replay buffer loads as LIA_MADDPG's does (same buffer, same checks).
+    load_replay_buffer = LIA_MADDPG.load_replay_buffer
+
+    def _excluded_save_params(self) -> list[str]:
+        return [*super()._excluded_save_params(), "view"]
+
+    def _get_torch_save_params(self) -> tuple[list[str], list[str]]:
+        return ["policy", "policy.optimizer"], []

@@ -1,0 +1,148 @@
+import numpy as np
+import pytest
+import torch as th
+
+from sb3_swarm.algorithms import PROJECT_ALGORITHMS
+from sb3_swarm.common.metadata import ModelMismatchError, read_metadata
+from sb3_swarm.envs import make_swarm_vec_env
+from sb3_swarm.linda_qmix import LINDA_QMIX
+from sb3_swarm.linda_qmix.policies import neighbor_indices
+from sb3_swarm.qmix import QMIX, MonotonicMixer
+from sb3_swarm.zoo.algorithms import ZOO_ALGORITHMS
+
+ALGOS = [QMIX, LINDA_QMIX]
+TINY = {"learning_starts": 40, "batch_size": 8, "target_update_interval": 40,
+        "policy_kwargs": {"hidden": 32}}
+
+
+def tiny_env(n=4, m=2, seed=0, **kwargs):
+    fields = {"n_robots": n, "n_tasks": m, "seed": seed, "max_cycles": 20,
+              "action_type": "discrete", "reward_mode": "utility", "phi3": 0.0, **kwargs}
+    return make_swarm_vec_env(**fields)
+
+
+def parameters(model):
+    return th.cat([p.detach().flatten() for p in model.policy.parameters()])
+
+
+@pytest.mark.parametrize("cls", ALGOS)
+def test_learns_a_few_hundred_steps(cls):
+    model = cls("MlpPolicy", tiny_env(n_swarms=2), seed=0, **TINY)
+    before = parameters(model)
+    model.learn(400)
+    assert model.num_timesteps >= 400 and model._n_updates > 0
+    assert not th.equal(before, parameters(model))
+    assert np.isfinite(model.logger.name_to_value["train/loss"])
+    assert model.exploration_rate < 1.0
+    if cls is LINDA_QMIX:
+        assert model.logger.name_to_value["train/auxiliary_loss"] >= 0.0  # the awareness KL
+    assert PROJECT_ALGORITHMS[cls.algo_name] is cls and ZOO_ALGORITHMS[cls.algo_name].cls is cls
+    assert model.swarm_metadata["algo"] == cls.algo_name
+
+
+@pytest.mark.parametrize("n", [3, 7])
+def test_mixer_is_monotonic_and_ignores_bound_robots(n):
+    th.manual_seed(0)
+    obs = th.as_tensor(tiny_env(n=n).reset())[None].repeat(5, 1, 1)
+    mixer = MonotonicMixer(obs.shape[-1])
+    for p in mixer.parameters():  # weights far from their initial range
+        th.nn.init.normal_(p, std=1.0)
+    free = th.ones(5, n)
+    free[:, 0] = 0.0  # robot 0 is bound
+    q = th.randn(5, n, requires_grad=True)
+    total = mixer(q, obs, free)
+    assert total.shape == (5,)
+    (gradient,) = th.autograd.grad(total.sum(), q)  # swarm steps are independent: dQ_tot_b/dq_bi
+    assert th.all(gradient[:, 1:] >= 0) and th.any(gradient[:, 1:] > 0)
+    assert th.all(gradient[:, 0] == 0)
+
+
+@pytest.mark.parametrize("cls", ALGOS)
+def test_save_load_same_actions_and_other_n(cls, tmp_path):
+    env = tiny_env(n=3)
+    model = cls("MlpPolicy", env, seed=0, **TINY)
+    model.learn(150)
+    obs = env.reset()
+    before, _ = model.predict(obs, deterministic=True)
+    path = tmp_path / "model.zip"
+    model.save(path)
+    assert read_metadata(path)["algo"] == cls.algo_name
+    loaded = PROJECT_ALGORITHMS[read_metadata(path)["algo"]].load(path, env=tiny_env(n=3))
+    after, _ = loaded.predict(obs, deterministic=True)
+    np.testing.assert_array_equal(before, after)
+    assert loaded.exploration_rate == model.exploration_rate
+    # trained at N=3, it acts and keeps training at N=7 (mixer and awareness do not grow with N)
+    bigger_env = tiny_env(n=7, seed=1)
+    bigger = cls.load(path, env=bigger_env)
+    assert bigger.n_robots == 7 and bigger.n_envs == 7
+    actions, _ = bigger.predict(bigger_env.reset(), deterministic=True)
+    assert actions.shape == (7,)
+    bigger.learn(200, reset_num_timesteps=False)
+    assert bigger.replay_buffer.n_robots == 7 and bigger._n_updates > model._n_updates
+
+
+@pytest.mark.parametrize("cls", ALGOS)
+def test_same_seed_same_training_run(cls):
+    def run():
+        model = cls("MlpPolicy", tiny_env(seed=1), seed=3, **TINY)
+        model.learn(240)
+        return parameters(model)
+    assert th.equal(run(), run())
+
+
+@pytest.mark.parametrize("cls", ALGOS)
+def test_padded_task_slots_are_never_chosen(cls):
+    env = tiny_env(n=4, m=2, max_tasks=4)
+    model = cls("MlpPolicy", env, seed=0, **{**TINY, "policy_kwargs": {"hidden": 32, "q_arch": "mlp"}})
+    with th.no_grad():  # make the padded slots the most attractive ones
+        model.policy.q_net_target.load_state_dict(model.policy.q_net.state_dict())
+        net = model.policy.q_net if cls is QMIX else model.policy.q_net.q
+        net.net.out.bias[2:].fill_(50.0)
+    model.learn(200)
+    stored = model.replay_buffer.actions[:model.replay_buffer.pos]
+    assert stored.max() < 2
+    actions, _ = model.predict(env.reset(), deterministic=True)
+    assert actions.max() < 2
+
+
+@pytest.mark.parametrize("cls", ALGOS)
+def test_mismatched_env_is_refused(cls, tmp_path):
+    model = cls("MlpPolicy", tiny_env(), seed=0, **TINY)
+    path = tmp_path / "model.zip"
+    model.save(path)
+    with pytest.raises(ModelMismatchError, match="max_tasks: model 2, env 3"):
+        cls.load(path, env=tiny_env(m=2, max_tasks=3))
+    with pytest.raises(ValueError, match="action_type='discrete'"):
+        cls.load(path, env=tiny_env(action_type="continuous"))
+    with pytest.raises(ValueError, match="action_type='discrete'"):
+        cls("MlpPolicy", tiny_env(action_type="continuous"))
+    with pytest.raises(ValueError, match="exploration"):
+        cls("MlpPolicy", tiny_env(), exploration_initial_eps=0.1, exploration_final_eps=0.5)
+
+
+def test_linda_neighbour_slots_are_the_worlds_neighbours():
+    env = tiny_env(n=9, alpha=3)
+    model = LINDA_QMIX("MlpPolicy", env, seed=0, **TINY)
+    obs = th.as_tensor(env.reset())[None]
+    world_neighbors, _ = env.unwrapped.worlds()[0].neighbors()
+    np.testing.assert_array_equal(neighbor_indices(model.policy.view, obs)[0].numpy(),
+                                  world_neighbors)
+    q, kl = model.policy.training_q(obs)
+    assert q.shape == (1, 9, 2) and kl.item() >= 0.0
+    with pytest.raises(ValueError, match="alpha >= 1"):
+        LINDA_QMIX("MlpPolicy", tiny_env(alpha=0))
+
+
+@pytest.mark.parametrize("algo", ["qmix", "linda_qmix"])
+def test_yaml_trains_through_the_launcher(algo, tmp_path):
+    from sb3_swarm.train import train
+
+    result = train(["--algo", algo, "--env", "N30-M5", "--conf", f"zoo_configs/{algo}.yml",
+                    "-n", "300", "--seed", "0", "-f", str(tmp_path), "--eval-freq", "0",
+                    "--verbose", "0", "-params", "learning_starts:60", "batch_size:4",
+                    "--env-kwargs", "max_cycles:20"])
+    assert result.model_path.is_file()
+    meta = read_metadata(result.model_path)
+    assert meta["algo"] == algo and meta["reward_mode"] == "utility"
+    loaded = PROJECT_ALGORITHMS[algo].load(result.model_path)
+    assert loaded._n_updates > 0
