@@ -58,6 +58,19 @@ def test_mixer_is_monotonic_and_ignores_bound_robots(n):
 
 
 @pytest.mark.parametrize("cls", ALGOS)
+@pytest.mark.parametrize("q_arch", ["per_task", "mlp"])
+def test_q_of_given_actions_is_the_full_q_at_those_actions(cls, q_arch):
+    env = tiny_env(n=5, m=3)
+    model = cls("MlpPolicy", env, seed=0, **{**TINY, "policy_kwargs": {"hidden": 32, "q_arch": q_arch}})
+    obs = th.as_tensor(env.reset())[None]
+    actions = th.randint(0, 3, (1, 5))
+    with th.no_grad():
+        full = model.policy.q_net(obs)
+        th.testing.assert_close(model.policy.q_net(obs, actions=actions),
+                                full.gather(-1, actions[..., None])[..., 0])
+
+
+@pytest.mark.parametrize("cls", ALGOS)
 def test_save_load_same_actions_and_other_n(cls, tmp_path):
     env = tiny_env(n=3)
     model = cls("MlpPolicy", env, seed=0, **TINY)
@@ -127,8 +140,8 @@ def test_linda_neighbour_slots_are_the_worlds_neighbours():
     world_neighbors, _ = env.unwrapped.worlds()[0].neighbors()
     np.testing.assert_array_equal(neighbor_indices(model.policy.view, obs)[0].numpy(),
                                   world_neighbors)
-    q, kl = model.policy.training_q(obs)
-    assert q.shape == (1, 9, 2) and kl.item() >= 0.0
+    q, kl = model.policy.training_q(obs, th.zeros(1, 9, dtype=th.long))
+    assert q.shape == (1, 9) and kl.item() >= 0.0
     with pytest.raises(ValueError, match="alpha >= 1"):
         LINDA_QMIX("MlpPolicy", tiny_env(alpha=0))
 

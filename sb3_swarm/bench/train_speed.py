@@ -53,6 +53,38 @@ def run_train_benchmark(sizes=(30, 90, 300), critic_inputs=("lia", "global_mean"
     return rows
 
 
+def measure_qmix_update(n_robots: int, algo: str, n_tasks: int = 10, batch_size: int = 32,
+                        repeats: int = 5) -> dict:
+    """Median seconds per gradient step of QMIX or LINDA_QMIX (``algo``) at ``n_robots``."""
+    from sb3_swarm.algorithms import PROJECT_ALGORITHMS
+
+    env = make_swarm_vec_env(n_robots=n_robots, n_tasks=n_tasks, seed=0, action_type="discrete")
+    model = PROJECT_ALGORITHMS[algo]("MlpPolicy", env, batch_size=batch_size,
+                                     learning_starts=n_robots * 40, buffer_size=n_robots * 2000, seed=0)
+    model.learn(n_robots * 40)
+    model.train(1, batch_size)
+    grad = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        model.train(1, batch_size)
+        grad.append(time.perf_counter() - start)
+    return {"algo": algo, "n_robots": n_robots, "grad_step_s": float(np.median(grad))}
+
+
+def run_qmix_benchmark(sizes=(30, 90, 300), algos=("qmix", "linda_qmix"), batch_size: int = 32,
+                       repeats: int = 5) -> list[dict]:
+    """QMIX and LINDA_QMIX gradient steps at each N, with each one's growth from the smallest N
+    (LINDA's awareness covers the alpha nearest neighbours: it must stay near-linear in N)."""
+    th.set_num_threads(1)
+    rows = [measure_qmix_update(n, algo, batch_size=batch_size, repeats=repeats)
+            for algo in algos for n in sizes]
+    for row in rows:
+        base = next(r for r in rows if r["algo"] == row["algo"] and r["n_robots"] == sizes[0])
+        row["growth_vs_smallest"] = row["grad_step_s"] / base["grad_step_s"]
+        row["n_ratio"] = row["n_robots"] / sizes[0]
+    return rows
+
+
 def main() -> None:
     rows = run_train_benchmark()
     print("| critic | N | grad step (ms) | env step incl. 1 update (ms) | growth vs N=30 | N ratio "
@@ -62,6 +94,13 @@ def main() -> None:
         print(f"| {r['critic_input']} | {r['n_robots']} | {r['grad_step_s'] * 1e3:.1f} | "
               f"{r['env_step_s'] * 1e3:.1f} | {r['growth_vs_smallest']:.2f}x | {r['n_ratio']:.0f}x | "
               f"{r['ratio_vs_lia']:.2f} | {r['buffer_bytes_per_transition']:.0f} | {r['raw_obs_bytes']} |")
+
+    print()
+    print("| algo | N | grad step (ms) | grad steps/s | growth vs N=30 | N ratio |")
+    print("|---|---|---|---|---|---|")
+    for r in run_qmix_benchmark():
+        print(f"| {r['algo']} | {r['n_robots']} | {r['grad_step_s'] * 1e3:.1f} | "
+              f"{1 / r['grad_step_s']:.1f} | {r['growth_vs_smallest']:.2f}x | {r['n_ratio']:.0f}x |")
 
 
 if __name__ == "__main__":

@@ -60,39 +60,45 @@ def gaussian(params: th.Tensor) -> tuple[th.Tensor, th.Tensor]:
 class AwareQNetwork(nn.Module):
     """Awareness encoder p(c_ik | o_i) over the neighbour slots, the agent Q network on
     (o_i, [c_i1 ... c_i alpha]) (invalid slots give zero awareness), and the inference
-    network q(c_ik | o_i, o_k) of the KL term (used in training only)."""
+    network q(c_ik | o_i, o_k) of the KL term (used in training only).
+
+    Encoder and inference network are MLPs on the concatenation of a robot part and a slot
+    part; their first layer is split into one linear map per part, so that the robot parts
+    run once per robot and only the slot part runs once per slot.
+    """
 
     def __init__(self, view: ObservationView, obs_dim: int, hidden: int, n_hidden: int,
                  normalization: str, arch: str, awareness_dim: int, awareness_hidden: int) -> None:
         super().__init__()
         self.view, self.awareness_dim = view, awareness_dim
-        self.own = nn.Linear(obs_dim, awareness_hidden)
-        self.encoder = nn.Sequential(nn.Linear(awareness_hidden + slot_width(view.max_tasks),
-                                               awareness_hidden),
-                                     nn.ReLU(), nn.Linear(awareness_hidden, 2 * awareness_dim))
+        width, h, out = slot_width(view.max_tasks), awareness_hidden, 2 * awareness_dim
+        self.own = nn.Linear(obs_dim, h)
+        self.encoder_own, self.encoder_slot = nn.Linear(h, h), nn.Linear(width, h, bias=False)
+        self.encoder_out = nn.Linear(h, out)
         self.q = AgentQNetwork(view, obs_dim, hidden, n_hidden, normalization, arch,
                                extra_dim=view.alpha * awareness_dim)
-        self.teammate = nn.Linear(obs_dim, awareness_hidden)
-        self.inference = nn.Sequential(
-            nn.Linear(2 * awareness_hidden + slot_width(view.max_tasks), awareness_hidden),
-            nn.ReLU(), nn.Linear(awareness_hidden, 2 * awareness_dim))
+        self.teammate = nn.Linear(obs_dim, h)
+        self.inference_own, self.inference_slot = nn.Linear(h, h), nn.Linear(width, h, bias=False)
+        self.inference_teammate = nn.Linear(h, h, bias=False)
+        self.inference_out = nn.Linear(h, out)
 
     def awareness(self, obs: th.Tensor) -> tuple[th.Tensor, th.Tensor, th.Tensor, th.Tensor]:
         """Embedding of o_i (..., H), awareness mean and log-std (..., alpha, d), valid slots."""
         own = th.relu(self.own(obs))
         slots, valid = neighbor_slots(self.view, obs)
-        inputs = th.cat([own[..., None, :].expand(*slots.shape[:-1], own.shape[-1]), slots], -1)
-        mean, log_std = gaussian(self.encoder(inputs))
+        hidden = th.relu(self.encoder_own(own)[..., None, :] + self.encoder_slot(slots))
+        mean, log_std = gaussian(self.encoder_out(hidden))
         return own, mean, log_std, valid
 
-    def q_values(self, obs: th.Tensor, awareness: th.Tensor, valid: th.Tensor) -> th.Tensor:
-        """(..., max_tasks) Q-values given (..., alpha, d) awareness vectors."""
-        return self.q(obs, (awareness * valid[..., None]).flatten(-2))
+    def q_values(self, obs: th.Tensor, awareness: th.Tensor, valid: th.Tensor,
+                 actions: th.Tensor | None = None) -> th.Tensor:
+        """Q-values (as :class:`AgentQNetwork`) given (..., alpha, d) awareness vectors."""
+        return self.q(obs, (awareness * valid[..., None]).flatten(-2), actions)
 
-    def forward(self, obs: th.Tensor) -> th.Tensor:
+    def forward(self, obs: th.Tensor, actions: th.Tensor | None = None) -> th.Tensor:
         """Q-values with the mean awareness (acting and targets)."""
         _, mean, _, valid = self.awareness(obs)
-        return self.q_values(obs, mean, valid)
+        return self.q_values(obs, mean, valid, actions)
 
     def awareness_kl(self, obs: th.Tensor, own: th.Tensor, mean: th.Tensor,
                      log_std: th.Tensor, valid: th.Tensor) -> th.Tensor:
@@ -100,12 +106,13 @@ class AwareQNetwork(nn.Module):
         the free robots of (B, N, obs_dim) swarm steps (outputs of :meth:`awareness`)."""
         nearest = neighbor_indices(self.view, obs)
         n, k = obs.shape[1], nearest.shape[-1]
-        teammates = th.relu(self.teammate(obs))  # (B, N, H), once per robot
-        gathered = th.gather(teammates[:, None].expand(-1, n, -1, -1), 2,
-                             nearest[..., None].expand(-1, -1, -1, teammates.shape[-1]))
+        teammates = self.inference_teammate(th.relu(self.teammate(obs)))  # once per robot
+        # flat rows, so that the backward pass scatters into (B N, H), not (B, N, N, H)
+        rows = nearest + n * th.arange(obs.shape[0], device=obs.device)[:, None, None]
         slots, _ = neighbor_slots(self.view, obs)
-        inputs = th.cat([own[:, :, None].expand(-1, -1, k, -1), gathered, slots[:, :, :k]], -1)
-        q_mean, q_log_std = gaussian(self.inference(inputs))
+        hidden = th.relu(self.inference_own(own)[:, :, None] + teammates.flatten(0, 1)[rows]
+                         + self.inference_slot(slots[:, :, :k]))
+        q_mean, q_log_std = gaussian(self.inference_out(hidden))
         p_mean, p_log_std = mean[:, :, :k], log_std[:, :, :k]
         kl = (q_log_std - p_log_std + ((2 * p_log_std).exp() + (p_mean - q_mean).pow(2))
               / (2 * (2 * q_log_std).exp()) - 0.5).sum(-1)
@@ -158,12 +165,13 @@ class LINDAPolicy(QMIXPolicy):
                     kl_coefficient=self.kl_coefficient)
         return data
 
-    def training_q(self, obs: th.Tensor) -> tuple[th.Tensor, th.Tensor]:
-        """Q-values with sampled awareness (reparameterised) and the weighted awareness KL."""
+    def training_q(self, obs: th.Tensor, actions: th.Tensor) -> tuple[th.Tensor, th.Tensor]:
+        """Q-values of ``actions`` with sampled awareness (reparameterised), and the weighted
+        awareness KL."""
         own, mean, log_std, valid = self.q_net.awareness(obs)
         sample = mean + log_std.exp() * th.randn_like(mean)
         kl = self.q_net.awareness_kl(obs, own, mean, log_std, valid)
-        return self.q_net.q_values(obs, sample, valid), self.kl_coefficient * kl
+        return self.q_net.q_values(obs, sample, valid, actions), self.kl_coefficient * kl
 
 
 MlpPolicy = LINDAPolicy

@@ -39,15 +39,22 @@ class AgentQNetwork(nn.Module):
         in_dim, out_dim = (PER_TASK_INPUT, 1) if arch == "per_task" else (obs_dim, view.max_tasks)
         self.net = ResidualMLP(in_dim + extra_dim, out_dim, hidden, n_hidden, normalization)
 
-    def forward(self, obs: th.Tensor, extra: th.Tensor | None = None) -> th.Tensor:
-        """(..., max_tasks) Q-values (padded slots unmasked: see :func:`masked_q`)."""
+    def forward(self, obs: th.Tensor, extra: th.Tensor | None = None,
+                actions: th.Tensor | None = None) -> th.Tensor:
+        """(..., max_tasks) Q-values (padded slots unmasked: see :func:`masked_q`), or with
+        (...) ``actions`` only theirs (``per_task`` then scores one slot instead of all)."""
         if self.arch == "per_task":
             inputs = self.view.per_task(obs)
+            if actions is not None:
+                index = actions[..., None, None].expand(*inputs.shape[:-2], 1, inputs.shape[-1])
+                inputs = inputs.gather(-2, index)
             if extra is not None:
                 extra = extra[..., None, :].expand(*inputs.shape[:-1], extra.shape[-1])
                 inputs = th.cat([inputs, extra], dim=-1)
-            return self.net(inputs)[..., 0]
-        return self.net(obs if extra is None else th.cat([obs, extra], dim=-1))
+            q = self.net(inputs)[..., 0]
+            return q[..., 0] if actions is not None else q
+        q = self.net(obs if extra is None else th.cat([obs, extra], dim=-1))
+        return q if actions is None else q.gather(-1, actions[..., None])[..., 0]
 
 
 def masked_q(view: ObservationView, obs: th.Tensor, q: th.Tensor) -> th.Tensor:
@@ -167,10 +174,10 @@ class QMIXPolicy(BasePolicy):
                     optimizer_class=self.optimizer_class, optimizer_kwargs=self.optimizer_kwargs)
         return data
 
-    def training_q(self, obs: th.Tensor) -> tuple[th.Tensor, th.Tensor | None]:
-        """(B, N, max_tasks) online Q-values of a batch of swarm steps for the TD loss, and an
-        auxiliary loss to add to it (``None`` here; LINDA's awareness KL)."""
-        return self.q_net(obs), None
+    def training_q(self, obs: th.Tensor, actions: th.Tensor) -> tuple[th.Tensor, th.Tensor | None]:
+        """(B, N) online Q-values of the robots' ``actions`` in a batch of swarm steps, for the
+        TD loss, and an auxiliary loss to add to it (``None`` here; LINDA's awareness KL)."""
+        return self.q_net(obs, actions=actions), None
 
     def _predict(self, observation: th.Tensor, deterministic: bool = True) -> th.Tensor:
         """The greedy valid task of every robot (exploration is the algorithm's)."""

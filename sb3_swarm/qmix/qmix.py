@@ -188,13 +188,12 @@ class QMIX(SwarmLoadMixin, OffPolicyAlgorithm):
                 next_free = self.view.free(next_obs).float()
                 policy = self.policy
                 next_actions = masked_q(self.view, next_obs, policy.q_net(next_obs)).argmax(-1)
-                next_q = policy.q_net_target(next_obs).gather(-1, next_actions[..., None])[..., 0]
+                next_q = policy.q_net_target(next_obs, actions=next_actions)
                 next_total = policy.mixer_target(next_q, next_obs, next_free)
                 # a swarm step with every robot bound has no future (the episode ended)
                 continues = (1.0 - data.terminated) * (next_free.sum(1) > 0).float()
                 target = data.rewards.sum(1) + data.discounts * continues * next_total
-            q_all, aux_loss = self.policy.training_q(obs)
-            chosen = q_all.gather(-1, actions[..., None])[..., 0]
+            chosen, aux_loss = self.policy.training_q(obs, actions)
             q_total = self.policy.mixer(chosen, obs, free)
             td = (q_total - target) / obs.shape[1]
             loss = (data.weights * td.pow(2)).mean()
