@@ -3,8 +3,10 @@ import pytest
 import torch as th
 
 from sb3_swarm.algorithms import PROJECT_ALGORITHMS
+from sb3_swarm.cli import main as cli_main
 from sb3_swarm.common.metadata import ModelMismatchError, read_metadata
-from sb3_swarm.envs import make_swarm_vec_env
+from sb3_swarm.envs import make_config, make_swarm_vec_env
+from sb3_swarm.evaluation import ModelPolicy, evaluate_methods
 from sb3_swarm.linda_qmix import LINDA_QMIX
 from sb3_swarm.linda_qmix.policies import neighbor_indices
 from sb3_swarm.qmix import QMIX, MonotonicMixer
@@ -84,6 +86,9 @@ def test_save_load_same_actions_and_other_n(cls, tmp_path):
     after, _ = loaded.predict(obs, deterministic=True)
     np.testing.assert_array_equal(before, after)
     assert loaded.exploration_rate == model.exploration_rate
+    model.save_replay_buffer(tmp_path / "buffer.pkl")
+    loaded.load_replay_buffer(tmp_path / "buffer.pkl")
+    assert loaded.replay_buffer.pos == model.replay_buffer.pos
     # trained at N=3, it acts and keeps training at N=7 (mixer and awareness do not grow with N)
     bigger_env = tiny_env(n=7, seed=1)
     bigger = cls.load(path, env=bigger_env)
@@ -159,3 +164,36 @@ def test_yaml_trains_through_the_launcher(algo, tmp_path):
     assert meta["algo"] == algo and meta["reward_mode"] == "utility"
     loaded = PROJECT_ALGORITHMS[algo].load(result.model_path)
     assert loaded._n_updates > 0
+    rc = cli_main(["evaluate", "--env", "N30-M5", "--env-kwargs", "max_cycles:20", "--methods",
+                   str(result.model_path), "--scenarios", "1", "--first-seed", "90000",
+                   "--out", str(tmp_path / "eval")])
+    assert rc == 0 and (tmp_path / "eval" / "summary.csv").is_file()
+
+
+def test_batch_norm_statistics_reach_the_target_network():
+    kwargs = {**TINY, "target_update_interval": 4,
+              "policy_kwargs": {"hidden": 32, "normalization": "batch"}}
+    model = QMIX("MlpPolicy", tiny_env(), seed=0, **kwargs)
+    model.learn(200)
+    model._on_step()  # a target update (every VecEnv step here)
+    online, target = model.policy.q_net.net.norms[0], model.policy.q_net_target.net.norms[0]
+    assert not th.all(online.running_mean == 0)
+    assert th.equal(online.running_mean, target.running_mean)
+
+
+@pytest.mark.parametrize("cls", ALGOS)
+def test_short_training_beats_random_on_fixed_seeds(cls):
+    """Behaviour, not timing: a fixed small instance (a 300 m field, so that every task is
+    reachable within 40 steps) and budget, fixed seeds; measured margins over random: 0.5-0.95
+    NATU with model seeds 0-2 (seed 0: QMIX 0.95, LINDA_QMIX 0.92)."""
+    fields = {"n_robots": 6, "n_tasks": 2, "max_cycles": 40, "field_size": 300.0}
+    env = make_swarm_vec_env(**fields, seed=0, n_swarms=2, action_type="discrete",
+                             reward_mode="utility", phi3=0.0)
+    model = cls("MlpPolicy", env, learning_starts=600, batch_size=16, seed=0, n_steps=10, tau=0.01,
+                target_update_interval=1, policy_kwargs={"hidden": 32})
+    model.learn(3000)
+    config = make_config(**fields, action_type="discrete")
+    _, summary = evaluate_methods([("qmix", ModelPolicy(model, model.swarm_metadata)), "random"],
+                                  config, n_scenarios=20, first_seed=90000)
+    natu = {row["method"]: row["natu_mean"] for row in summary}
+    assert natu["qmix"] > natu["random"] + 0.4, natu

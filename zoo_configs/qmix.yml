@@ -9,17 +9,24 @@
 # Which values are whose: learning_rate 5e-4, batch_size 32, exploration_final_eps 0.05,
 # max_grad_norm 10 and the mixer widths (mixing_embed 32, hypernet_embed 64) are QMIX's
 # defaults (pymarl); the 2 x 128 agent network is the paper's. Soft target updates
-# (tau 0.01 every swarm step) instead of QMIX's hard copies, n_steps, gamma and the
-# exploration decay are this project's choices, taken over from LIA_MADDPG's tuning
-# (lia_maddpg.yml: n-step returns carry the binding reward back faster), not tuned for QMIX.
+# (tau 0.01 every swarm step, instead of QMIX's hard copies) and the exploration decay are
+# this project's untuned choices. gamma 0.99 with 10-step returns (n-step returns carry the
+# binding reward back faster, as in lia_maddpg.yml) was checked once: one 60000-timestep
+# N30-M5 QMIX run each (seed 0, 10 validation scenarios from seed 90000) gave 0.32 NATU
+# against 0.15 with 5-step returns and -0.43 with LIA_MADDPG's gamma 1 and 25 steps (greedy:
+# 0.51, random: -1.79).
 # reward_mode utility and phi3 0 as in lia_maddpg.yml: the congestion term dominated the task
 # reward and taught robots to avoid every popular task; with phi3 = 0 the reward is exactly
 # phi1 x utility.
-# n_timesteps: FPS_NOTE
+# n_timesteps: about 5 minutes (N30-M5) and 8 minutes (N60-M10) of one core, from the
+# training fps after warm-up measured with --num-threads 1 over 6000-12000 timesteps of each
+# entry: 1000 (N30-M5) and 810 (N60-M10) timesteps per CPU-second of the process; on the
+# shared 2-core machine (load about 7) the wall-clock fps were 490 and 470, so about twice
+# as long there. Budgets that fit, not a measured plateau.
 
 N30-M5:
   policy: MlpPolicy
-  n_timesteps: 90000          # BUDGET30
+  n_timesteps: 270000         # 9000 swarm steps x 30 robots
   n_envs: 1                   # swarm copies
   learning_rate: 5.0e-4       # QMIX: 5e-4
   batch_size: 32              # QMIX: 32; swarm steps (32 x 30 transitions)
@@ -42,7 +49,7 @@ N30-M5:
 
 N60-M10:
   policy: MlpPolicy
-  n_timesteps: 120000         # BUDGET60
+  n_timesteps: 360000         # 6000 swarm steps x 60 robots
   n_envs: 1
   learning_rate: 5.0e-4       # QMIX
   batch_size: 32              # QMIX; swarm steps (32 x 60 transitions)

@@ -179,7 +179,7 @@ class QMIXPolicy(BasePolicy):
         TD loss, and an auxiliary loss to add to it (``None`` here; LINDA's awareness KL)."""
         return self.q_net(obs, actions=actions), None
 
-    def _predict(self, observation: th.Tensor, deterministic: bool = True) -> th.Tensor:
+    def _predict(self, observation: th.Tensor, deterministic: bool = False) -> th.Tensor:
         """The greedy valid task of every robot (exploration is the algorithm's)."""
         return masked_q(self.view, observation, self.q_net(observation)).argmax(-1)
 

@@ -11,7 +11,7 @@ from gymnasium import spaces
 from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedule
-from stable_baselines3.common.utils import LinearSchedule, polyak_update
+from stable_baselines3.common.utils import LinearSchedule, get_parameters_by_name, polyak_update
 from stable_baselines3.common.vec_env import unwrap_vec_normalize
 
 from sb3_swarm.common.loading import SwarmLoadMixin
@@ -151,9 +151,9 @@ class QMIX(SwarmLoadMixin, OffPolicyAlgorithm):
         """A uniform valid task per robot during warm-up, then epsilon-greedy per robot."""
         valid = self.view.valid_tasks(th.as_tensor(self._last_obs)).cpu().numpy()
         uniform = np.where(valid, np.random.random(valid.shape), -1.0).argmax(-1)
-        explore = np.random.random(n_envs) < self.exploration_rate
         if self.num_timesteps < learning_starts:
             return uniform, uniform
+        explore = np.random.random(n_envs) < self.exploration_rate
         greedy, _ = self.predict(self._last_obs, deterministic=True)
         actions = np.where(explore, uniform, greedy)
         return actions, actions
@@ -165,6 +165,9 @@ class QMIX(SwarmLoadMixin, OffPolicyAlgorithm):
         if self._n_calls % max(self.target_update_interval // self.n_envs, 1) == 0:
             for online, target in self.policy.target_pairs():
                 polyak_update(online.parameters(), target.parameters(), self.tau)
+                # BatchNorm running statistics are copied (SB3's DQN, GH issue #996)
+                polyak_update(get_parameters_by_name(online, ["running_"]),
+                              get_parameters_by_name(target, ["running_"]), 1.0)
         self.exploration_rate = self.exploration_schedule(self._current_progress_remaining)
         self.logger.record("rollout/exploration_rate", self.exploration_rate)
 
