@@ -197,3 +197,14 @@ def test_short_training_beats_random_on_fixed_seeds(cls):
                                   config, n_scenarios=20, first_seed=90000)
     natu = {row["method"]: row["natu_mean"] for row in summary}
     assert natu["qmix"] > natu["random"] + 0.4, natu
+
+
+def test_update_benchmark_rows():
+    from sb3_swarm.bench.train_speed import run_qmix_benchmark
+
+    rows = run_qmix_benchmark(sizes=(6, 12), repeats=1, batch_size=4)
+    assert [(r["algo"], r["n_robots"]) for r in rows] == [
+        ("qmix", 6), ("qmix", 12), ("linda_qmix", 6), ("linda_qmix", 12)]
+    assert all(r["grad_step_s"] > 0 and r["growth_vs_smallest"] > 0 for r in rows)
+    assert [r["n_ratio"] for r in rows] == [1.0, 2.0, 1.0, 2.0]
+    assert rows[0]["ratio_vs_qmix"] == 1.0 and rows[3]["ratio_vs_qmix"] > 0

@@ -82,6 +82,9 @@ def run_qmix_benchmark(sizes=(30, 90, 300), algos=("qmix", "linda_qmix"), batch_
         base = next(r for r in rows if r["algo"] == row["algo"] and r["n_robots"] == sizes[0])
         row["growth_vs_smallest"] = row["grad_step_s"] / base["grad_step_s"]
         row["n_ratio"] = row["n_robots"] / sizes[0]
+        row["ratio_vs_qmix"] = row["grad_step_s"] / next(
+            r["grad_step_s"] for r in rows if r["algo"] == "qmix"
+            and r["n_robots"] == row["n_robots"]) if "qmix" in algos else float("nan")
     return rows
 
 
@@ -96,11 +99,12 @@ def main() -> None:
               f"{r['ratio_vs_lia']:.2f} | {r['buffer_bytes_per_transition']:.0f} | {r['raw_obs_bytes']} |")
 
     print()
-    print("| algo | N | grad step (ms) | grad steps/s | growth vs N=30 | N ratio |")
-    print("|---|---|---|---|---|---|")
+    print("| algo | N | grad step (ms) | grad steps/s | growth vs N=30 | N ratio | vs qmix |")
+    print("|---|---|---|---|---|---|---|")
     for r in run_qmix_benchmark():
         print(f"| {r['algo']} | {r['n_robots']} | {r['grad_step_s'] * 1e3:.1f} | "
-              f"{1 / r['grad_step_s']:.1f} | {r['growth_vs_smallest']:.2f}x | {r['n_ratio']:.0f}x |")
+              f"{1 / r['grad_step_s']:.1f} | {r['growth_vs_smallest']:.2f}x | {r['n_ratio']:.0f}x | "
+              f"{r['ratio_vs_qmix']:.2f} |")
 
 
 if __name__ == "__main__":
