@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 from sb3_swarm.lia_maddpg import LIA_MADDPG
+from sb3_swarm.maac import LIA_MAAC, MAAC
 from sb3_swarm.mappo import LIA_MAPPO, MAPPO
 
-PROJECT_ALGORITHMS: dict[str, type] = {"lia_maddpg": LIA_MADDPG, "mappo": MAPPO, "lia_mappo": LIA_MAPPO}
+PROJECT_ALGORITHMS: dict[str, type] = {"lia_maddpg": LIA_MADDPG, "mappo": MAPPO, "lia_mappo": LIA_MAPPO,
+                                      "maac": MAAC, "lia_maac": LIA_MAAC}

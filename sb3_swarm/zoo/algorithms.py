@@ -70,6 +70,7 @@ def _default_algorithms() -> dict[str, ZooAlgorithm]:
     from stable_baselines3 import DDPG, DQN, PPO
 
     from sb3_swarm.lia_maddpg import LIA_MADDPG
+    from sb3_swarm.maac import LIA_MAAC, MAAC, sample_maac_params
     from sb3_swarm.mappo import LIA_MAPPO, MAPPO, sample_mappo_params
 
     return {
@@ -81,6 +82,8 @@ def _default_algorithms() -> dict[str, ZooAlgorithm]:
         "ppo": ZooAlgorithm(PPO, "discrete"),  # IPPO
         "mappo": ZooAlgorithm(MAPPO, "discrete", sample_mappo_params, _identity),
         "lia_mappo": ZooAlgorithm(LIA_MAPPO, "discrete", sample_mappo_params, _identity),
+        "maac": ZooAlgorithm(MAAC, "discrete", sample_maac_params, _identity),
+        "lia_maac": ZooAlgorithm(LIA_MAAC, "discrete", sample_maac_params, _identity),
     }
 
 

@@ -1,0 +1,260 @@
+"""MAAC and LIA_MAAC: Actor-Attention-Critic (Iqbal & Sha 2019) on the swarm.
+
+A shared soft (entropy-regularised) discrete actor pi(a|o_i) and a shared attention critic
+Q(o, a_-i, a) that scores every choice of robot i, so the actor follows MAAC's counterfactual
+advantage Q(a_i) - sum_a pi(a|o_i) Q(a). Off-policy on whole swarm steps (the joint replay
+buffer of LIA_MADDPG); a bound robot's effective action is its target and its transitions
+are left out of the losses.
+"""
+
+from __future__ import annotations
+
+import warnings
+from typing import Any, ClassVar, TypeVar
+
+import numpy as np
+import torch as th
+from gymnasium import spaces
+from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
+from stable_baselines3.common.policies import BasePolicy
+from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedule
+from stable_baselines3.common.utils import polyak_update
+
+from sb3_swarm.common.loading import SwarmLoadMixin
+from sb3_swarm.common.metadata import check_compatible, make_metadata
+from sb3_swarm.envs.config import SwarmConfig
+from sb3_swarm.lia_maddpg import LIA_MADDPG
+from sb3_swarm.lia_maddpg.buffers import JointReplayBuffer, JointSamples
+from sb3_swarm.lia_maddpg.policies import SwarmActor
+from sb3_swarm.maac.policies import ATTENTIONS, AttentionCritic, MAACPolicy
+from sb3_swarm.mappo.mappo import discrete_swarm_config_of
+
+SelfMAAC = TypeVar("SelfMAAC", bound="MAAC")
+
+
+class MAAC(SwarmLoadMixin, OffPolicyAlgorithm):
+    """MAAC: a shared soft actor and a shared multi-head attention critic over the other robots.
+
+    Units as in SB3: ``total_timesteps``, ``learning_starts`` and ``buffer_size`` count robot
+    transitions; ``batch_size`` counts sampled swarm steps (each N transitions).
+
+    :param policy: ``"MlpPolicy"`` or a :class:`MAACPolicy` subclass
+    :param env: a swarm VecEnv from :func:`sb3_swarm.make_swarm_vec_env` with
+        ``action_type="discrete"``
+    :param learning_rate: critic learning rate (the paper: 1e-3)
+    :param actor_learning_rate: actor learning rate (the paper: 2e-3)
+    :param buffer_size: replay capacity in robot transitions
+    :param learning_starts: robot transitions collected with uniform valid tasks first
+    :param batch_size: sampled swarm steps per gradient step
+    :param tau: soft update coefficient eta (the paper: 0.01)
+    :param gamma: discount factor
+    :param train_freq: update every ``train_freq`` VecEnv steps
+    :param gradient_steps: gradient steps per update (-1: as many as VecEnv steps collected)
+    :param n_steps: rewards summed over up to ``n_steps`` swarm steps before bootstrapping
+    :param ent_coef: entropy temperature of the soft actor and of the soft value target
+        (MAAC: 1 with rewards scaled by 100, i.e. 0.01)
+    :param attention: ``"dense"`` (MAAC, all other robots) or ``"lia"`` (the related set G_i);
+        ``None``: the class default
+    :param attention_heads: heads of the critic's attention (MAAC: 4)
+    :param lia_alpha: nearest robots in the related set G_i (``"lia"``)
+    :param lia_beta: exponent of eq. 16 (< 0: closer robots weigh more)
+    :param logit_regularization: weight of the squared-logit penalty of the actor loss (MAAC: 1e-3)
+    :param max_grad_norm: gradient clipping of actor and critic
+    :param stats_window_size: episodes averaged in the rollout logs
+    :param tensorboard_log: tensorboard folder (None: no logging)
+    :param policy_kwargs: extra :class:`MAACPolicy` arguments (``hidden``, ``actor_hidden``, ...)
+    :param verbose: 0 silent, 1 info, 2 debug
+    :param seed: random seed of the networks, the action sampling and the buffer sampling
+    :param device: torch device
+    :param _init_setup_model: build the networks at construction
+    """
+
+    policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {"MlpPolicy": MAACPolicy}
+    default_attention: ClassVar[str] = "dense"
+    policy: MAACPolicy
+    actor: SwarmActor
+    actor_target: SwarmActor
+    critic: AttentionCritic
+    critic_target: AttentionCritic
+    replay_buffer: JointReplayBuffer
+
+    def __init__(self, policy: str | type[MAACPolicy], env: GymEnv | str,
+                 learning_rate: float | Schedule = 1e-3, actor_learning_rate: float = 2e-3,
+                 buffer_size: int = 1_000_000, learning_starts: int = 10_000,
+                 batch_size: int = 64, tau: float = 0.01, gamma: float = 0.95,
+                 train_freq: int | tuple[int, str] = 1, gradient_steps: int = 1,
+                 n_steps: int = 1, ent_coef: float = 0.01, attention: str | None = None,
+                 attention_heads: int = 4, lia_alpha: int = 10, lia_beta: float = -1.0,
+                 logit_regularization: float = 1e-3, max_grad_norm: float = 10.0,
+                 stats_window_size: int = 100, tensorboard_log: str | None = None,
+                 policy_kwargs: dict[str, Any] | None = None, verbose: int = 0,
+                 seed: int | None = None, device: th.device | str = "auto",
+                 _init_setup_model: bool = True) -> None:
+        attention = attention or self.default_attention
+        if attention not in ATTENTIONS:
+            raise ValueError(f"attention={attention!r}: must be one of {ATTENTIONS}")
+        if ent_coef < 0:
+            raise ValueError(f"ent_coef={ent_coef!r}: must be >= 0")
+        if env is not None and not isinstance(env, str):
+            discrete_swarm_config_of(env, type(self).__name__)
+        super().__init__(policy, env, learning_rate, buffer_size, learning_starts, batch_size,
+                         tau, gamma, train_freq, gradient_steps, action_noise=None,
+                         replay_buffer_class=JointReplayBuffer, policy_kwargs=policy_kwargs,
+                         stats_window_size=stats_window_size, tensorboard_log=tensorboard_log,
+                         verbose=verbose, device=device, seed=seed, sde_support=False,
+                         supported_action_spaces=(spaces.Discrete,), support_multi_env=True)
+        self.actor_learning_rate = actor_learning_rate
+        self.n_steps, self.ent_coef = n_steps, ent_coef
+        self.attention, self.attention_heads = attention, attention_heads
+        self.lia_alpha, self.lia_beta = lia_alpha, lia_beta
+        self.logit_regularization, self.max_grad_norm = logit_regularization, max_grad_norm
+        if _init_setup_model:
+            self._setup_model()
+
+    @property
+    def algo_name(self) -> str:
+        """The name this model's zips carry (``"maac"`` or ``"lia_maac"``)."""
+        return "lia_maac" if self.attention == "lia" else "maac"
+
+    # ------------------------------------------------------------------ setup
+    def _setup_model(self) -> None:
+        saved = getattr(self, "swarm_metadata", None)
+        if self.env is not None:
+            config = discrete_swarm_config_of(self.env, type(self).__name__)
+            if saved is not None:
+                check_compatible(saved, config)
+            else:
+                self.swarm_metadata = make_metadata(self.algo_name, config)
+            self.n_robots = config.n_robots
+        elif saved is None:
+            raise ValueError(f"{type(self).__name__} needs a swarm env to build its model")
+        self.policy_kwargs = {**self.policy_kwargs, "max_tasks": self.swarm_metadata["max_tasks"],
+                              "obs_alpha": self.swarm_metadata["alpha"],
+                              "actor_learning_rate": self.actor_learning_rate,
+                              "attention": self.attention, "attention_heads": self.attention_heads,
+                              "lia_alpha": self.lia_alpha, "lia_beta": self.lia_beta}
+        self.replay_buffer_kwargs = {"n_robots": self.n_robots, "n_steps": self.n_steps,
+                                     "gamma": self.gamma}
+        with warnings.catch_warnings():
+            # SB3 warns that it does not set up n-step returns itself: the joint buffer does
+            warnings.filterwarnings("ignore", message=".*n_steps.*is ignored")
+            super()._setup_model()
+        self.actor, self.actor_target = self.policy.actor, self.policy.actor_target
+        self.critic, self.critic_target = self.policy.critic, self.policy.critic_target
+        self.view = self.policy.view
+
+    @classmethod
+    def _swarm_config_of(cls, env) -> SwarmConfig:
+        return discrete_swarm_config_of(env, cls.__name__)
+
+    # ------------------------------------------------------------------ acting
+    def _sample_action(self, learning_starts: int, action_noise=None,
+                       n_envs: int = 1) -> tuple[np.ndarray, np.ndarray]:
+        """A uniform valid task per robot during warm-up, then a draw from the actor."""
+        if self.num_timesteps < learning_starts:
+            valid = self.view.valid_tasks(th.as_tensor(self._last_obs)).numpy()
+            actions = (np.random.random(valid.shape) * valid).argmax(-1)
+        else:
+            actions, _ = self.predict(self._last_obs, deterministic=False)
+        return actions, actions
+
+    # ------------------------------------------------------------------ training
+    def _effective(self, obs: th.Tensor, choices: th.Tensor) -> th.Tensor:
+        """(B, N) task each robot acts on: its choice if free, else its target."""
+        return th.where(self.view.free(obs), choices, self.view.own_target(obs))
+
+    def train(self, gradient_steps: int, batch_size: int = 64) -> None:
+        """Soft TD targets for the attention critic, counterfactual-advantage actor updates."""
+        self.policy.set_training_mode(True)
+        self._update_learning_rate([self.critic.optimizer])
+        log_probs_of, sample = self.policy.log_probs, self.policy.sample
+        critic_losses, actor_losses, q_values, entropies = [], [], [], []
+        for _ in range(gradient_steps):
+            self._n_updates += 1
+            data: JointSamples = self.replay_buffer.sample(batch_size)
+            obs, next_obs = data.observations, data.next_observations
+            free = self.view.free(obs).float()
+            n_free = free.sum().clamp_min(1.0)
+            actions = self._effective(obs, data.actions[..., 0].long())
+            with th.no_grad():
+                next_log_probs = log_probs_of(self.actor_target, next_obs)
+                next_actions = self._effective(next_obs, sample(next_log_probs))
+                next_q = self.critic_target(next_obs, next_actions)
+                next_v = (next_log_probs.exp() * (next_q - self.ent_coef * next_log_probs)).sum(-1)
+                # a robot that binds earns nothing more: its own episode ends there
+                continues = self.view.free(next_obs).float() * (1.0 - data.terminated[:, None])
+                target_q = data.rewards + data.discounts[:, None] * continues * next_v
+            q = self.critic(obs, actions).gather(-1, actions[..., None])[..., 0]
+            critic_loss = (free * (q - target_q).pow(2)).sum() / n_free
+            self.critic.optimizer.zero_grad()
+            critic_loss.backward()
+            th.nn.utils.clip_grad_norm_(self.critic.parameters(), self.max_grad_norm)
+            self.critic.optimizer.step()
+
+            log_probs = log_probs_of(self.actor, obs)
+            with th.no_grad():
+                probs = log_probs.exp()
+                sampled = self._effective(obs, sample(log_probs))
+                q_all = self.critic(obs, sampled)
+                baseline = (probs * q_all).sum(-1)  # b = sum_a pi(a|o_i) Q(o, a_-i, a)
+                advantage = q_all.gather(-1, sampled[..., None])[..., 0] - baseline
+            log_pi = log_probs.gather(-1, sampled[..., None])[..., 0]
+            actor_loss = (free * log_pi * (self.ent_coef * log_pi - advantage).detach()).sum() / n_free
+            logits = self.actor.logits(obs)
+            actor_loss = actor_loss + self.logit_regularization * \
+                logits.masked_fill(~th.isfinite(logits), 0.0).pow(2).mean()
+            self.actor.optimizer.zero_grad()
+            actor_loss.backward()
+            th.nn.utils.clip_grad_norm_(self.actor.parameters(), self.max_grad_norm)
+            self.actor.optimizer.step()
+            polyak_update(self.critic.parameters(), self.critic_target.parameters(), self.tau)
+            polyak_update(self.actor.parameters(), self.actor_target.parameters(), self.tau)
+
+            critic_losses.append(critic_loss.item())
+            actor_losses.append(actor_loss.item())
+            q_values.append(((q * free).sum() / n_free).item())
+            entropies.append((-(free * (probs * log_probs.detach()).sum(-1)).sum() / n_free).item())
+
+        self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
+        self.logger.record("train/critic_loss", float(np.mean(critic_losses)))
+        self.logger.record("train/actor_loss", float(np.mean(actor_losses)))
+        self.logger.record("train/q_value", float(np.mean(q_values)))
+        self.logger.record("train/entropy", float(np.mean(entropies)))
+
+    def learn(self: SelfMAAC, total_timesteps: int, callback: MaybeCallback = None,
+              log_interval: int = 4, tb_log_name: str = "MAAC", reset_num_timesteps: bool = True,
+              progress_bar: bool = False) -> SelfMAAC:
+        return super().learn(total_timesteps=total_timesteps, callback=callback,
+                             log_interval=log_interval, tb_log_name=tb_log_name,
+                             reset_num_timesteps=reset_num_timesteps, progress_bar=progress_bar)
+
+    # ------------------------------------------------------------------ save / load
+    load_replay_buffer = LIA_MADDPG.load_replay_buffer  # the joint buffer's loader
+
+    def _excluded_save_params(self) -> list[str]:
+        return [*super()._excluded_save_params(), "actor", "critic", "actor_target",
+                "critic_target", "view"]
+
+    def _get_torch_save_params(self) -> tuple[list[str], list[str]]:
+        return ["policy", "actor.optimizer", "critic.optimizer"], []
+
+
+class LIA_MAAC(MAAC):
+    """MAAC whose critic attends only to the LIA related set G_i, with the eq. 16 weights as a
+    log-prior on the attention logits (``attention="lia"``); its cost grows with N x |G_i|."""
+
+    default_attention: ClassVar[str] = "lia"
+
+
+def sample_maac_params(trial: Any, n_actions: int, n_envs: int,
+                       additional_args: dict) -> dict[str, Any]:
+    """Optuna search space of MAAC and LIA_MAAC (rl_zoo3's sampler signature)."""
+    return {
+        "learning_rate": trial.suggest_float("learning_rate", 1e-4, 3e-3, log=True),
+        "actor_learning_rate": trial.suggest_float("actor_learning_rate", 1e-4, 5e-3, log=True),
+        "tau": trial.suggest_categorical("tau", [0.005, 0.01, 0.02, 0.05]),
+        "batch_size": trial.suggest_categorical("batch_size", [16, 32, 64]),
+        "gamma": trial.suggest_categorical("gamma", [0.95, 0.99, 1.0]),
+        "n_steps": trial.suggest_categorical("n_steps", [1, 5, 10, 25]),
+        "ent_coef": trial.suggest_float("ent_coef", 1e-3, 0.3, log=True),
+    }

@@ -1,0 +1,237 @@
+"""Actor, attention critic and policy of MAAC and LIA_MAAC (Iqbal & Sha 2019).
+
+The critic of robot i encodes every robot's (o_k, a_k) and robot i's own o_i, lets robot i
+attend over the others' encodings (``attention_heads`` heads, shared by every robot) and
+scores every task choice of i from its own encoding and what it attended to: Q(o, a_-i, a)
+for every a at once, which gives MAAC's counterfactual baseline b = sum_a pi(a|o_i) Q(a).
+
+``attention="dense"`` (MAAC) attends to the N - 1 other robots of the swarm copy: O(N^2).
+``attention="lia"`` (LIA_MAAC) attends only to the related set G_i (paper eq. 16: the alpha
+nearest robots plus those acting on i's task) with the eq. 16 weights as an additive
+log-prior on the attention logits. The related robots are gathered by index, (B, N, K, d)
+with K the largest |G_i| of the batch, so the d-wide work grows with N x |G_i|; choosing
+G_i reads the (B, N, N) distances, a few flops per pair, as LIA_MADDPG's critic does.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import torch as th
+from gymnasium import spaces
+from stable_baselines3.common.policies import BasePolicy
+from stable_baselines3.common.type_aliases import Schedule
+from torch import nn
+
+from sb3_swarm.lia import lia_weights, pairwise_distances, related_set
+from sb3_swarm.lia_maddpg.policies import PER_TASK_INPUT, ObservationView, ResidualMLP, SwarmActor
+from sb3_swarm.mappo.policies import MASKED_LOGIT
+
+ATTENTIONS = ("dense", "lia")
+TASK_INPUT = PER_TASK_INPUT - 6  # per-task features without the robot's self block
+#: Attention logit of a robot outside the set attended to (finite: no NaN in empty rows).
+OUTSIDE = -1e9
+
+
+def gather_robots(values: th.Tensor, index: th.Tensor) -> th.Tensor:
+    """(B, N, K, F) rows of (B, N, F) ``values`` picked by (B, N, K) robot indices."""
+    batch, n, k = index.shape
+    flat = index.reshape(batch, n * k, 1).expand(-1, -1, values.shape[-1])
+    return values.gather(1, flat).view(batch, n, k, -1)
+
+
+class AttentionCritic(nn.Module):
+    """The shared attention critic: (B, N, max_tasks) Q-values of every choice of robot i.
+
+    Parameters
+    ----------
+    view
+        Observation layout.
+    obs_dim
+        Per-robot observation size.
+    hidden, n_hidden, normalization
+        Width and depth of the Q head (the paper: 2 x 128) and its normalisation layer.
+    attention
+        ``"dense"`` (MAAC) or ``"lia"`` (the related set G_i).
+    heads
+        Attention heads; ``hidden`` must be a multiple of it.
+    lia_alpha, lia_beta, min_distance
+        Related set and eq. 16 prior (``"lia"`` only).
+    """
+
+    def __init__(self, view: ObservationView, obs_dim: int, hidden: int, n_hidden: int,
+                 normalization: str, attention: str, heads: int, lia_alpha: int,
+                 lia_beta: float, min_distance: float) -> None:
+        super().__init__()
+        if attention not in ATTENTIONS:
+            raise ValueError(f"attention={attention!r}: must be one of {ATTENTIONS}")
+        if heads < 1 or hidden % heads:
+            raise ValueError(f"attention_heads={heads!r}: must divide hidden={hidden}")
+        self.view, self.attention, self.heads = view, attention, heads
+        self.lia_alpha, self.lia_beta, self.min_distance = lia_alpha, lia_beta, min_distance
+        t = view.max_tasks
+        self.state_encoder = nn.Sequential(nn.Linear(obs_dim, hidden), nn.LeakyReLU())
+        self.action_encoder = nn.Sequential(nn.Linear(obs_dim + t + TASK_INPUT, hidden), nn.LeakyReLU())
+        self.query = nn.Linear(hidden, hidden, bias=False)
+        self.key = nn.Linear(hidden, hidden, bias=False)
+        self.value = nn.Sequential(nn.Linear(hidden, hidden), nn.LeakyReLU())
+        self.mix = nn.Sequential(nn.Linear(2 * hidden, hidden), nn.LeakyReLU())
+        self.q_head = ResidualMLP(hidden + TASK_INPUT, 1, hidden, n_hidden, normalization)
+
+    def _split(self, x: th.Tensor) -> th.Tensor:
+        return x.unflatten(-1, (self.heads, -1))
+
+    def _dense(self, query: th.Tensor, key: th.Tensor, value: th.Tensor) -> th.Tensor:
+        n = query.shape[1]
+        logits = th.einsum("bihd,bjhd->bhij", query, key) / math.sqrt(query.shape[-1])
+        eye = th.eye(n, dtype=th.bool, device=query.device)
+        weights = th.softmax(logits.masked_fill(eye, OUTSIDE), -1).masked_fill(eye, 0.0)
+        return th.einsum("bhij,bjhd->bihd", weights, value)
+
+    def _related(self, obs: th.Tensor, actions: th.Tensor, query: th.Tensor, key: th.Tensor,
+                 value: th.Tensor) -> th.Tensor:
+        distances = pairwise_distances(self.view.positions(obs))
+        mask = related_set(distances, actions, self.lia_alpha)
+        k = int(mask.sum(-1).max())
+        if k == 0:
+            return th.zeros_like(query)
+        index = mask.to(query.dtype).topk(k, dim=-1).indices  # (B, N, K): G_i first
+        inside = mask.gather(-1, index)
+        prior = lia_weights(distances.gather(-1, index), inside, self.lia_beta, self.min_distance)
+        keys = gather_robots(key.flatten(-2), index).unflatten(-1, (self.heads, -1))
+        logits = (query[:, :, None] * keys).sum(-1) / math.sqrt(query.shape[-1])  # (B, N, K, H)
+        logits = logits + prior.clamp_min(1e-30).log()[..., None]
+        weights = th.softmax(logits.masked_fill(~inside[..., None], OUTSIDE), 2)
+        weights = weights.masked_fill(~inside[..., None], 0.0)
+        values = gather_robots(value.flatten(-2), index).unflatten(-1, (self.heads, -1))
+        return (weights[..., None] * values).sum(2)
+
+    def forward(self, obs: th.Tensor, actions: th.Tensor) -> th.Tensor:
+        """(B, N, max_tasks): Q of robot i choosing each task, the others acting ``actions``.
+
+        Parameters
+        ----------
+        obs
+            (B, N, obs_dim) observations of whole swarm steps.
+        actions
+            (B, N) effective task index of every robot (bound robots: their target). With
+            ``"lia"``, robot i's own entry picks the same-task part of G_i; the Q of its other
+            choices keeps that set, as MAAC keeps what robot i attended to.
+        """
+        t = self.view.max_tasks
+        tasks = self.view.per_task(obs)[..., 6:]  # (B, N, T, TASK_INPUT)
+        onehot = nn.functional.one_hot(actions, t).to(obs.dtype)
+        chosen = tasks.gather(-2, actions[..., None, None].expand(-1, -1, 1, tasks.shape[-1]))[..., 0, :]
+        state = self.state_encoder(obs)
+        encoded = self.action_encoder(th.cat([obs, onehot, chosen], -1))
+        query = self._split(self.query(state))
+        key, value = self._split(self.key(encoded)), self._split(self.value(encoded))
+        if self.attention == "dense":
+            attended = self._dense(query, key, value)
+        else:
+            attended = self._related(obs, actions, query, key, value)
+        mixed = self.mix(th.cat([state, attended.flatten(-2)], -1))
+        per_task = th.cat([mixed[..., None, :].expand(-1, -1, t, -1), tasks], -1)
+        return self.q_head(per_task)[..., 0]
+
+
+class MAACPolicy(BasePolicy):
+    """Stochastic actor, attention critic and their targets for MAAC and LIA_MAAC.
+
+    The actor is LIA_MADDPG's per-task scorer read as softmax logits (padded task slots get
+    probability 0), so one network serves any ``M <= max_tasks`` and any N.
+
+    Parameters
+    ----------
+    observation_space, action_space
+        Per-robot spaces (layout v1 observations, ``Discrete(max_tasks)``).
+    lr_schedule
+        Critic learning-rate schedule.
+    max_tasks, obs_alpha
+        Observation fields of the swarm (set by the algorithm from the env).
+    actor_learning_rate
+        Actor learning rate (the paper: 2e-3).
+    hidden, n_hidden
+        Width and depth of the critic (the paper: 2 x 128).
+    actor_hidden
+        Width of the per-task actor (it runs once per task slot).
+    normalization
+        ``"layer"`` or ``"batch"`` (the residual networks' normalisation).
+    attention, attention_heads, lia_alpha, lia_beta, min_distance
+        The critic's attention (:class:`AttentionCritic`).
+    optimizer_class, optimizer_kwargs
+        Optimiser of actor and critic.
+    """
+
+    def __init__(self, observation_space: spaces.Box, action_space: spaces.Discrete,
+                 lr_schedule: Schedule, max_tasks: int, obs_alpha: int,
+                 actor_learning_rate: float = 2e-3, hidden: int = 128, n_hidden: int = 2,
+                 actor_hidden: int = 64, normalization: str = "layer", attention: str = "dense",
+                 attention_heads: int = 4, lia_alpha: int = 10, lia_beta: float = -1.0,
+                 min_distance: float = 1e-3,
+                 optimizer_class: type[th.optim.Optimizer] = th.optim.Adam,
+                 optimizer_kwargs: dict[str, Any] | None = None) -> None:
+        super().__init__(observation_space, action_space, optimizer_class=optimizer_class,
+                         optimizer_kwargs=optimizer_kwargs)
+        self.max_tasks, self.obs_alpha = max_tasks, obs_alpha
+        self.actor_learning_rate = actor_learning_rate
+        self.hidden, self.n_hidden, self.actor_hidden = hidden, n_hidden, actor_hidden
+        self.normalization, self.attention, self.attention_heads = normalization, attention, attention_heads
+        self.lia_alpha, self.lia_beta, self.min_distance = lia_alpha, lia_beta, min_distance
+        self.view = ObservationView(max_tasks, obs_alpha)
+        obs_dim = observation_space.shape[0]
+        self.actor, self.actor_target = self._make_actor(obs_dim), self._make_actor(obs_dim)
+        self.actor_target.load_state_dict(self.actor.state_dict())
+        self.critic, self.critic_target = self._make_critic(obs_dim), self._make_critic(obs_dim)
+        self.critic_target.load_state_dict(self.critic.state_dict())
+        self.actor_target.train(False)
+        self.critic_target.train(False)
+        self.actor.optimizer = optimizer_class(self.actor.parameters(), lr=actor_learning_rate,
+                                               **self.optimizer_kwargs)
+        self.critic.optimizer = optimizer_class(self.critic.parameters(), lr=lr_schedule(1),
+                                                **self.optimizer_kwargs)
+
+    def _make_actor(self, obs_dim: int) -> SwarmActor:
+        return SwarmActor(self.view, obs_dim, self.actor_hidden, self.n_hidden, self.normalization,
+                          "per_task")
+
+    def _make_critic(self, obs_dim: int) -> AttentionCritic:
+        return AttentionCritic(self.view, obs_dim, self.hidden, self.n_hidden, self.normalization,
+                               self.attention, self.attention_heads, self.lia_alpha,
+                               self.lia_beta, self.min_distance)
+
+    def _get_constructor_parameters(self) -> dict[str, Any]:
+        data = super()._get_constructor_parameters()
+        data.update(max_tasks=self.max_tasks, obs_alpha=self.obs_alpha,
+                    actor_learning_rate=self.actor_learning_rate, hidden=self.hidden,
+                    n_hidden=self.n_hidden, actor_hidden=self.actor_hidden,
+                    normalization=self.normalization, attention=self.attention,
+                    attention_heads=self.attention_heads, lia_alpha=self.lia_alpha,
+                    lia_beta=self.lia_beta, min_distance=self.min_distance,
+                    lr_schedule=self._dummy_schedule, optimizer_class=self.optimizer_class,
+                    optimizer_kwargs=self.optimizer_kwargs)
+        return data
+
+    @staticmethod
+    def log_probs(actor: SwarmActor, obs: th.Tensor) -> th.Tensor:
+        """(..., max_tasks) log pi(a|o_i) of ``actor``; padded slots about -1e8 (probability 0)."""
+        return th.log_softmax(actor.logits(obs).clamp_min(MASKED_LOGIT), -1)
+
+    @staticmethod
+    def sample(log_probs: th.Tensor) -> th.Tensor:
+        """One task index per robot drawn from ``log_probs`` (Gumbel-max)."""
+        uniform = th.rand_like(log_probs).clamp(1e-10, 1.0 - 1e-7)
+        return (log_probs - th.log(-th.log(uniform))).argmax(-1)
+
+    def _predict(self, observation: th.Tensor, deterministic: bool = False) -> th.Tensor:
+        log_probs = self.log_probs(self.actor, observation)
+        return log_probs.argmax(-1) if deterministic else self.sample(log_probs)
+
+    def set_training_mode(self, mode: bool) -> None:
+        self.actor.train(mode)
+        self.critic.train(mode)
+        self.training = mode
+
+
+MlpPolicy = MAACPolicy
