@@ -6,7 +6,7 @@ from sb3_swarm.algorithms import PROJECT_ALGORITHMS
 from sb3_swarm.common.metadata import ModelMismatchError, read_metadata
 from sb3_swarm.envs import make_config, make_swarm_vec_env
 from sb3_swarm.evaluation import ModelPolicy, evaluate_methods
-from sb3_swarm.lia import aggregate, lia_weights, pairwise_distances, related_set
+from sb3_swarm.lia import lia_weights, pairwise_distances, related_set
 from sb3_swarm.maac import LIA_MAAC, MAAC
 
 ALGOS = [MAAC, LIA_MAAC]
@@ -78,22 +78,22 @@ def test_lia_attention_only_reads_the_related_set():
             assert not th.equal(before[0, outside], after[0, outside])
 
 
-def test_lia_attention_prior_is_eq16():
-    """With keys that carry nothing, the attention weights are the eq. 16 weights."""
-    obs, actions = joint_obs_and_actions()
-    critic = LIA_MAAC("MlpPolicy", tiny_env(n=6), lia_alpha=2, seed=0, **TINY).critic
+def test_lia_attention_is_attention_over_the_related_set_with_the_eq16_prior():
+    """The gathered / per-task-block computation equals dense attention restricted to G_i
+    with log w_ik (eq. 16) added to the logits."""
+    obs = th.as_tensor(tiny_env(n=9, m=3, seed=2).reset())[None].repeat(2, 1, 1)
+    actions = th.tensor([[0, 0, 1, 2, 2, 2, 1, 0, 2], [1, 1, 1, 1, 1, 1, 1, 1, 0]])
+    critic = LIA_MAAC("MlpPolicy", tiny_env(n=9, m=3), lia_alpha=2, seed=0, **TINY).critic
     with th.no_grad():
-        critic.key.weight.zero_()
-        onehot = th.nn.functional.one_hot(actions, 2).float()
-        tasks = critic.view.per_task(obs)[..., 6:]
-        chosen = tasks.gather(-2, actions[..., None, None].expand(-1, -1, 1, tasks.shape[-1]))[..., 0, :]
-        encoded = critic.action_encoder(th.cat([obs, onehot, chosen], -1))
-        value = critic._split(critic.value(encoded))
-        query = critic._split(critic.query(critic.state_encoder(obs)))
-        attended = critic._related(obs, actions, query, critic._split(critic.key(encoded)), value)
+        _, query, key, value = critic.encode(obs, actions, critic.view.per_task(obs)[..., 6:])
+        attended = critic._related(obs, actions, query, key, value)
         distances = pairwise_distances(obs[..., 0:2])
-        weights = lia_weights(distances, related_set(distances, actions, 2))
-    th.testing.assert_close(attended.flatten(-2), aggregate(weights, value.flatten(-2)))
+        mask = related_set(distances, actions, 2)
+        prior = lia_weights(distances, mask).clamp_min(1e-30).log()[:, None]
+        logits = th.einsum("bihd,bjhd->bhij", query, key) / query.shape[-1] ** 0.5 + prior
+        weights = th.softmax(logits.masked_fill(~mask[:, None], float("-inf")), -1)
+        expected = th.einsum("bhij,bjhd->bihd", weights, value)
+    th.testing.assert_close(attended, expected)
 
 
 @pytest.mark.parametrize("cls", ALGOS)

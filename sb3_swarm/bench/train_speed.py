@@ -9,6 +9,7 @@ import torch as th
 
 from sb3_swarm.envs import make_swarm_vec_env
 from sb3_swarm.lia_maddpg import LIA_MADDPG
+from sb3_swarm.maac import MAAC
 
 
 def measure_update(n_robots: int, critic_input: str, n_tasks: int = 10, batch_size: int = 32,
@@ -53,6 +54,32 @@ def run_train_benchmark(sizes=(30, 90, 300), critic_inputs=("lia", "global_mean"
     return rows
 
 
+def run_maac_benchmark(sizes=(30, 90, 300), n_tasks: int = 10, batch_size: int = 32,
+                       repeats: int = 5) -> list[dict]:
+    """Median seconds per MAAC (dense attention) and LIA_MAAC (related set) gradient step,
+    critic and actor, after a warm-up of uniform random tasks; growth from the smallest N."""
+    th.set_num_threads(1)
+    rows = []
+    for attention in ("lia", "dense"):
+        for n in sizes:
+            env = make_swarm_vec_env(n_robots=n, n_tasks=n_tasks, seed=0, action_type="discrete")
+            model = MAAC("MlpPolicy", env, attention=attention, batch_size=batch_size,
+                         learning_starts=n * 40, buffer_size=n * 2000, seed=0)
+            model.learn(n * 40)
+            model.train(1, batch_size)
+            times = []
+            for _ in range(repeats):
+                start = time.perf_counter()
+                model.train(1, batch_size)
+                times.append(time.perf_counter() - start)
+            rows.append({"algo": model.algo_name, "n_robots": n, "grad_step_s": float(np.median(times))})
+    for row in rows:
+        base = next(r for r in rows if r["algo"] == row["algo"])
+        row["growth_vs_smallest"] = row["grad_step_s"] / base["grad_step_s"]
+        row["n_ratio"] = row["n_robots"] / sizes[0]
+    return rows
+
+
 def main() -> None:
     rows = run_train_benchmark()
     print("| critic | N | grad step (ms) | env step incl. 1 update (ms) | growth vs N=30 | N ratio "
@@ -62,6 +89,11 @@ def main() -> None:
         print(f"| {r['critic_input']} | {r['n_robots']} | {r['grad_step_s'] * 1e3:.1f} | "
               f"{r['env_step_s'] * 1e3:.1f} | {r['growth_vs_smallest']:.2f}x | {r['n_ratio']:.0f}x | "
               f"{r['ratio_vs_lia']:.2f} | {r['buffer_bytes_per_transition']:.0f} | {r['raw_obs_bytes']} |")
+    print("\n| algo | N | grad step (ms) | grad steps/s | growth vs smallest N | N ratio |")
+    print("|---|---|---|---|---|---|")
+    for r in run_maac_benchmark():
+        print(f"| {r['algo']} | {r['n_robots']} | {r['grad_step_s'] * 1e3:.1f} | "
+              f"{1 / r['grad_step_s']:.1f} | {r['growth_vs_smallest']:.2f}x | {r['n_ratio']:.0f}x |")
 
 
 if __name__ == "__main__":

@@ -4,8 +4,10 @@ from sb3_swarm.lia.aggregation import (
     aggregate,
     lia_weights,
     mean_weights,
+    nearest_robots,
     pairwise_distances,
     related_set,
 )
 
-__all__ = ["aggregate", "lia_weights", "mean_weights", "pairwise_distances", "related_set"]
+__all__ = ["aggregate", "lia_weights", "mean_weights", "nearest_robots",
+           "pairwise_distances", "related_set"]

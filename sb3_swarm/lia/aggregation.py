@@ -33,17 +33,23 @@ def related_set(distances: th.Tensor, actions: th.Tensor, alpha: int,
         The actor update replaces only robot i's action, so rows use the new actions and
         columns the stored ones.
     """
-    batch, n, _ = distances.shape
+    n = distances.shape[-1]
     eye = th.eye(n, dtype=th.bool, device=distances.device)[None]
     row_actions = actions if row_actions is None else row_actions
     same = (row_actions[:, :, None] == actions[:, None, :]) & ~eye
-    k = min(alpha, n - 1)
-    if k <= 0:
+    nearest = nearest_robots(distances, alpha)
+    if nearest.shape[-1] == 0:
         return same
-    masked = distances.masked_fill(eye, float("inf"))
-    nearest = masked.topk(k, dim=-1, largest=False).indices
     near = th.zeros_like(same).scatter_(-1, nearest, True)
     return near | same
+
+
+def nearest_robots(distances: th.Tensor, alpha: int) -> th.Tensor:
+    """(B, N, min(alpha, N - 1)) indices of each robot's nearest other robots, nearest first."""
+    n = distances.shape[-1]
+    eye = th.eye(n, dtype=th.bool, device=distances.device)
+    masked = distances.masked_fill(eye, float("inf"))
+    return masked.topk(max(min(alpha, n - 1), 0), dim=-1, largest=False).indices
 
 
 def lia_weights(distances: th.Tensor, mask: th.Tensor, beta: float = -1.0,

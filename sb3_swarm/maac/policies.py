@@ -8,9 +8,10 @@ for every a at once, which gives MAAC's counterfactual baseline b = sum_a pi(a|o
 ``attention="dense"`` (MAAC) attends to the N - 1 other robots of the swarm copy: O(N^2).
 ``attention="lia"`` (LIA_MAAC) attends only to the related set G_i (paper eq. 16: the alpha
 nearest robots plus those acting on i's task) with the eq. 16 weights as an additive
-log-prior on the attention logits. The related robots are gathered by index, (B, N, K, d)
-with K the largest |G_i| of the batch, so the d-wide work grows with N x |G_i|; choosing
-G_i reads the (B, N, N) distances, a few flops per pair, as LIA_MADDPG's critic does.
+log-prior on the attention logits. The alpha nearest are gathered by index, (B, N, alpha, d),
+and the robots on one task attend to each other in one dense block per task, so the d-wide
+work grows with N x |G_i| (alpha N plus sum_j n_j^2 for n_j robots on task j), not N^2;
+finding the nearest reads the (B, N, N) distances, a few flops per pair, as LIA_MADDPG does.
 """
 
 from __future__ import annotations
@@ -24,7 +25,7 @@ from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.type_aliases import Schedule
 from torch import nn
 
-from sb3_swarm.lia import lia_weights, pairwise_distances, related_set
+from sb3_swarm.lia import nearest_robots, pairwise_distances
 from sb3_swarm.lia_maddpg.policies import PER_TASK_INPUT, ObservationView, ResidualMLP, SwarmActor
 from sb3_swarm.mappo.policies import MASKED_LOGIT
 
@@ -39,6 +40,32 @@ def gather_robots(values: th.Tensor, index: th.Tensor) -> th.Tensor:
     batch, n, k = index.shape
     flat = index.reshape(batch, n * k, 1).expand(-1, -1, values.shape[-1])
     return values.gather(1, flat).view(batch, n, k, -1)
+
+
+def task_slots(actions: th.Tensor, n_tasks: int) -> tuple[th.Tensor, int]:
+    """Each robot's slot ``task * size + rank`` (rank among the robots on its task, by index),
+    and ``size``, the most robots on one task in the batch."""
+    onehot = nn.functional.one_hot(actions, n_tasks)
+    size = int(onehot.sum(1).max())
+    rank = onehot.cumsum(1).gather(-1, actions[..., None])[..., 0] - 1
+    return actions * size + rank, size
+
+
+def to_slots(x: th.Tensor, slot: th.Tensor, n_tasks: int, size: int) -> th.Tensor:
+    """(B, N, ...) per robot -> (B, T, size, ...) grouped by task (:func:`task_slots`); empty
+    slots are zero."""
+    batch, n = slot.shape
+    flat = x.reshape(batch, n, -1)
+    blocks = flat.new_zeros(batch, n_tasks * size, flat.shape[-1])
+    blocks = blocks.scatter(1, slot[..., None].expand_as(flat), flat)
+    return blocks.view(batch, n_tasks, size, *x.shape[2:])
+
+
+def from_slots(blocks: th.Tensor, slot: th.Tensor) -> th.Tensor:
+    """(B, T, size, ...) -> (B, N, ...): what each robot's own slot holds."""
+    flat = blocks.reshape(blocks.shape[0], -1, math.prod(blocks.shape[3:]))
+    picked = flat.gather(1, slot[..., None].expand(-1, -1, flat.shape[-1]))
+    return picked.view(*slot.shape, *blocks.shape[3:])
 
 
 class AttentionCritic(nn.Module):
@@ -89,23 +116,55 @@ class AttentionCritic(nn.Module):
         weights = th.softmax(logits.masked_fill(eye, OUTSIDE), -1).masked_fill(eye, 0.0)
         return th.einsum("bhij,bjhd->bihd", weights, value)
 
+    def _prior(self, distances: th.Tensor) -> th.Tensor:
+        """Log of eq. 16's ``d_ik^beta`` (its normaliser over G_i cancels in the softmax)."""
+        return self.lia_beta * distances.clamp_min(self.min_distance).log()
+
     def _related(self, obs: th.Tensor, actions: th.Tensor, query: th.Tensor, key: th.Tensor,
                  value: th.Tensor) -> th.Tensor:
-        distances = pairwise_distances(self.view.positions(obs))
-        mask = related_set(distances, actions, self.lia_alpha)
-        k = int(mask.sum(-1).max())
-        if k == 0:
-            return th.zeros_like(query)
-        index = mask.to(query.dtype).topk(k, dim=-1).indices  # (B, N, K): G_i first
-        inside = mask.gather(-1, index)
-        prior = lia_weights(distances.gather(-1, index), inside, self.lia_beta, self.min_distance)
-        keys = gather_robots(key.flatten(-2), index).unflatten(-1, (self.heads, -1))
-        logits = (query[:, :, None] * keys).sum(-1) / math.sqrt(query.shape[-1])  # (B, N, K, H)
-        logits = logits + prior.clamp_min(1e-30).log()[..., None]
-        weights = th.softmax(logits.masked_fill(~inside[..., None], OUTSIDE), 2)
-        weights = weights.masked_fill(~inside[..., None], 0.0)
-        values = gather_robots(value.flatten(-2), index).unflatten(-1, (self.heads, -1))
-        return (weights[..., None] * values).sum(2)
+        """Attention over G_i in its two parts, one softmax: the alpha nearest robots gathered
+        by index, (B, N, alpha, H, d), and the robots acting on i's task as one dense block
+        per task, (B, T, n, n) with n the most robots on one task (those of the nearest that
+        share i's task are counted there)."""
+        batch, _, heads, dim = query.shape
+        scale = 1.0 / math.sqrt(dim)
+        positions = self.view.positions(obs)
+        distances = pairwise_distances(positions)
+        near = nearest_robots(distances, self.lia_alpha)  # (B, N, k)
+        near_inside = gather_robots(actions[..., None], near)[..., 0] != actions[..., None]
+        near_keys, near_values = gather_robots(th.cat([key, value], -1).flatten(-2), near) \
+            .unflatten(-1, (heads, -1)).chunk(2, -1)  # (B, N, k, H, d)
+        near_logits = (query[:, :, None] * near_keys).sum(-1) * scale \
+            + self._prior(distances.gather(-1, near))[..., None]  # (B, N, k, H)
+
+        slot, size = task_slots(actions, self.view.max_tasks)
+        blocks = lambda x: to_slots(x, slot, self.view.max_tasks, size)  # (B, T, n, ...)
+        heads_first = lambda x: blocks(x).transpose(2, 3)  # (B, T, H, n, d)
+        block_logits = heads_first(query) @ heads_first(key).transpose(-1, -2) * scale
+        block_distances = pairwise_distances(blocks(positions).flatten(0, 1)).unflatten(0, (batch, -1))
+        block_logits = block_logits.transpose(2, 3) + self._prior(block_distances)[:, :, :, None]
+        occupied = blocks(th.ones_like(actions, dtype=query.dtype)) > 0
+        eye = th.eye(size, dtype=th.bool, device=query.device)
+        same_inside = from_slots(occupied[:, :, None, :] & ~eye, slot)  # (B, N, n)
+        same_logits = from_slots(block_logits, slot)  # (B, N, H, n)
+
+        inside = th.cat([near_inside, same_inside], 2)[:, :, None]
+        logits = th.cat([near_logits.transpose(2, 3), same_logits], 3).masked_fill(~inside, OUTSIDE)
+        weights = th.softmax(logits, 3).masked_fill(~inside, 0.0)  # (B, N, H, k + n)
+        near_weights, same_weights = weights.split([near.shape[-1], size], 3)
+        attended = (near_weights.transpose(2, 3)[..., None] * near_values).sum(2)
+        same = blocks(same_weights).transpose(2, 3) @ heads_first(value)  # (B, T, H, n, d)
+        return attended + from_slots(same.transpose(2, 3), slot)
+
+    def encode(self, obs: th.Tensor, actions: th.Tensor, tasks: th.Tensor) -> tuple[th.Tensor, ...]:
+        """State encodings (B, N, hidden) and the attention's queries, keys and values
+        (B, N, H, d), from observations, effective actions and per-task features."""
+        onehot = nn.functional.one_hot(actions, self.view.max_tasks).to(obs.dtype)
+        chosen = tasks.gather(-2, actions[..., None, None].expand(-1, -1, 1, tasks.shape[-1]))[..., 0, :]
+        state = self.state_encoder(obs)
+        encoded = self.action_encoder(th.cat([obs, onehot, chosen], -1))
+        return (state, self._split(self.query(state)), self._split(self.key(encoded)),
+                self._split(self.value(encoded)))
 
     def forward(self, obs: th.Tensor, actions: th.Tensor) -> th.Tensor:
         """(B, N, max_tasks): Q of robot i choosing each task, the others acting ``actions``.
@@ -119,20 +178,14 @@ class AttentionCritic(nn.Module):
             ``"lia"``, robot i's own entry picks the same-task part of G_i; the Q of its other
             choices keeps that set, as MAAC keeps what robot i attended to.
         """
-        t = self.view.max_tasks
         tasks = self.view.per_task(obs)[..., 6:]  # (B, N, T, TASK_INPUT)
-        onehot = nn.functional.one_hot(actions, t).to(obs.dtype)
-        chosen = tasks.gather(-2, actions[..., None, None].expand(-1, -1, 1, tasks.shape[-1]))[..., 0, :]
-        state = self.state_encoder(obs)
-        encoded = self.action_encoder(th.cat([obs, onehot, chosen], -1))
-        query = self._split(self.query(state))
-        key, value = self._split(self.key(encoded)), self._split(self.value(encoded))
+        state, query, key, value = self.encode(obs, actions, tasks)
         if self.attention == "dense":
             attended = self._dense(query, key, value)
         else:
             attended = self._related(obs, actions, query, key, value)
         mixed = self.mix(th.cat([state, attended.flatten(-2)], -1))
-        per_task = th.cat([mixed[..., None, :].expand(-1, -1, t, -1), tasks], -1)
+        per_task = th.cat([mixed[..., None, :].expand(-1, -1, tasks.shape[2], -1), tasks], -1)
         return self.q_head(per_task)[..., 0]
 
 
