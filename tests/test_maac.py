@@ -79,21 +79,25 @@ def test_lia_attention_only_reads_the_related_set():
 
 
 def test_lia_attention_is_attention_over_the_related_set_with_the_eq16_prior():
-    """The gathered / per-task-block computation equals dense attention restricted to G_i
-    with log w_ik (eq. 16) added to the logits."""
+    """Both ways of computing it (masked dense, used at N=9; gathered nearest plus per-task
+    blocks) equal
+    dense attention restricted to G_i with log w_ik (eq. 16) added to the logits."""
     obs = th.as_tensor(tiny_env(n=9, m=3, seed=2).reset())[None].repeat(2, 1, 1)
     actions = th.tensor([[0, 0, 1, 2, 2, 2, 1, 0, 2], [1, 1, 1, 1, 1, 1, 1, 1, 0]])
     critic = LIA_MAAC("MlpPolicy", tiny_env(n=9, m=3), lia_alpha=2, seed=0, **TINY).critic
     with th.no_grad():
         _, query, key, value = critic.encode(obs, actions, critic.view.per_task(obs)[..., 6:])
-        attended = critic._related(obs, actions, query, key, value)
+        masked_dense = critic._related_masked(obs, actions, query, key, value)
+        gathered = critic._related_gathered(obs, actions, query, key, value)
+        assert th.equal(critic._related(obs, actions, query, key, value), masked_dense)
         distances = pairwise_distances(obs[..., 0:2])
         mask = related_set(distances, actions, 2)
         prior = lia_weights(distances, mask).clamp_min(1e-30).log()[:, None]
         logits = th.einsum("bihd,bjhd->bhij", query, key) / query.shape[-1] ** 0.5 + prior
         weights = th.softmax(logits.masked_fill(~mask[:, None], float("-inf")), -1)
         expected = th.einsum("bhij,bjhd->bihd", weights, value)
-    th.testing.assert_close(attended, expected)
+    th.testing.assert_close(masked_dense, expected)
+    th.testing.assert_close(gathered, expected)
 
 
 @pytest.mark.parametrize("cls", ALGOS)
@@ -175,3 +179,13 @@ def test_short_training_beats_random_on_fixed_seeds():
                                   config, n_scenarios=20, first_seed=90000)
     natu = {row["method"]: row["natu_mean"] for row in summary}
     assert natu["maac"] > natu["random"] + 0.5, natu
+
+
+def test_speed_benchmarks_run():
+    from sb3_swarm.bench.train_speed import run_attention_benchmark, run_maac_benchmark
+
+    rows = run_maac_benchmark(sizes=(4, 8), n_tasks=2, batch_size=4, repeats=1)
+    expected = {(algo, n) for algo in ("maac", "lia_maac") for n in (4, 8)}
+    assert {(r["algo"], r["n_robots"]) for r in rows} == expected
+    rows = run_attention_benchmark(sizes=(8, 16), n_tasks=3, batch_size=2, repeats=1)
+    assert len(rows) == 6 and all(r["seconds"] > 0 for r in rows)

@@ -80,6 +80,37 @@ def run_maac_benchmark(sizes=(30, 90, 300), n_tasks: int = 10, batch_size: int =
     return rows
 
 
+def run_attention_benchmark(sizes=(100, 300, 1000), n_tasks: int = 10, batch_size: int = 8,
+                            repeats: int = 3) -> list[dict]:
+    """Median seconds of one forward and backward pass of the critic's attention alone, on
+    swarm observations with uniform random tasks: MAAC's dense attention, LIA_MAAC's related
+    set as masked dense attention, and as gathered nearest robots plus per-task blocks."""
+    th.set_num_threads(1)
+    rows = []
+    for n in sizes:
+        env = make_swarm_vec_env(n_robots=n, n_tasks=n_tasks, seed=0, action_type="discrete")
+        critic = MAAC("MlpPolicy", env, attention="lia", seed=0).critic
+        obs = th.as_tensor(env.reset()).reshape(1, n, -1).expand(batch_size, -1, -1)
+        actions = th.randint(0, n_tasks, (batch_size, n))
+        tasks = critic.view.per_task(obs)[..., 6:]
+        _, query, key, value = (x.detach().requires_grad_() for x in critic.encode(obs, actions, tasks))
+        paths = {"maac dense": critic._dense, "lia masked dense": critic._related_masked,
+                 "lia gathered": critic._related_gathered}
+        for name, attend in paths.items():
+            times = []
+            for _ in range(repeats):
+                start = time.perf_counter()
+                inputs = (query, key, value) if name == "maac dense" else (obs, actions, query, key, value)
+                attend(*inputs).sum().backward()
+                times.append(time.perf_counter() - start)
+            rows.append({"attention": name, "n_robots": n, "seconds": float(np.median(times))})
+    for row in rows:
+        base = next(r for r in rows if r["attention"] == row["attention"])
+        row["growth_vs_smallest"] = row["seconds"] / base["seconds"]
+        row["n_ratio"] = row["n_robots"] / sizes[0]
+    return rows
+
+
 def main() -> None:
     rows = run_train_benchmark()
     print("| critic | N | grad step (ms) | env step incl. 1 update (ms) | growth vs N=30 | N ratio "
@@ -94,6 +125,11 @@ def main() -> None:
     for r in run_maac_benchmark():
         print(f"| {r['algo']} | {r['n_robots']} | {r['grad_step_s'] * 1e3:.1f} | "
               f"{1 / r['grad_step_s']:.1f} | {r['growth_vs_smallest']:.2f}x | {r['n_ratio']:.0f}x |")
+    print("\n| attention alone, forward + backward | N | ms | growth vs smallest N | N ratio |")
+    print("|---|---|---|---|---|")
+    for r in run_attention_benchmark():
+        print(f"| {r['attention']} | {r['n_robots']} | {r['seconds'] * 1e3:.1f} | "
+              f"{r['growth_vs_smallest']:.2f}x | {r['n_ratio']:.0f}x |")
 
 
 if __name__ == "__main__":

@@ -8,10 +8,12 @@ for every a at once, which gives MAAC's counterfactual baseline b = sum_a pi(a|o
 ``attention="dense"`` (MAAC) attends to the N - 1 other robots of the swarm copy: O(N^2).
 ``attention="lia"`` (LIA_MAAC) attends only to the related set G_i (paper eq. 16: the alpha
 nearest robots plus those acting on i's task) with the eq. 16 weights as an additive
-log-prior on the attention logits. The alpha nearest are gathered by index, (B, N, alpha, d),
-and the robots on one task attend to each other in one dense block per task, so the d-wide
-work grows with N x |G_i| (alpha N plus sum_j n_j^2 for n_j robots on task j), not N^2;
-finding the nearest reads the (B, N, N) distances, a few flops per pair, as LIA_MADDPG does.
+log-prior on the attention logits. For large swarms the alpha nearest are gathered by index,
+(B, N, alpha, d), and the robots on one task attend to each other in one dense block per task,
+so the d-wide work grows with N x |G_i| (alpha N plus sum_j n_j^2 for n_j robots on task j),
+not N^2; finding the nearest reads the (B, N, N) distances, a few flops per pair, as
+LIA_MADDPG does. Below about 640 robots the masked dense form moves fewer numbers on a CPU
+and is used instead (same result).
 """
 
 from __future__ import annotations
@@ -25,7 +27,7 @@ from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.type_aliases import Schedule
 from torch import nn
 
-from sb3_swarm.lia import nearest_robots, pairwise_distances
+from sb3_swarm.lia import lia_weights, nearest_robots, pairwise_distances, related_set
 from sb3_swarm.lia_maddpg.policies import PER_TASK_INPUT, ObservationView, ResidualMLP, SwarmActor
 from sb3_swarm.mappo.policies import MASKED_LOGIT
 
@@ -109,11 +111,17 @@ class AttentionCritic(nn.Module):
     def _split(self, x: th.Tensor) -> th.Tensor:
         return x.unflatten(-1, (self.heads, -1))
 
-    def _dense(self, query: th.Tensor, key: th.Tensor, value: th.Tensor) -> th.Tensor:
+    def _dense(self, query: th.Tensor, key: th.Tensor, value: th.Tensor,
+               prior: th.Tensor | None = None) -> th.Tensor:
+        """Attention of every robot over all others; with ``prior`` (B, N, N), log-weights
+        added to the logits (``-inf`` outside the set attended to)."""
         n = query.shape[1]
         logits = th.einsum("bihd,bjhd->bhij", query, key) / math.sqrt(query.shape[-1])
-        eye = th.eye(n, dtype=th.bool, device=query.device)
-        weights = th.softmax(logits.masked_fill(eye, OUTSIDE), -1).masked_fill(eye, 0.0)
+        outside = th.eye(n, dtype=th.bool, device=query.device)
+        if prior is not None:
+            outside = outside | ~th.isfinite(prior[:, None])
+            logits = logits + prior.clamp_min(OUTSIDE)[:, None]
+        weights = th.softmax(logits.masked_fill(outside, OUTSIDE), -1).masked_fill(outside, 0.0)
         return th.einsum("bhij,bjhd->bihd", weights, value)
 
     def _prior(self, distances: th.Tensor) -> th.Tensor:
@@ -122,10 +130,28 @@ class AttentionCritic(nn.Module):
 
     def _related(self, obs: th.Tensor, actions: th.Tensor, query: th.Tensor, key: th.Tensor,
                  value: th.Tensor) -> th.Tensor:
+        """Attention over G_i with the eq. 16 log-prior, computed whichever way moves fewer
+        numbers: :meth:`_related_masked` (N^2 x heads logits) while N is below the
+        2 x alpha x d values a robot costs :meth:`_related_gathered` per head (about 640
+        robots at the defaults), else :meth:`_related_gathered`."""
+        if query.shape[1] < 2 * self.lia_alpha * query.shape[-1]:
+            return self._related_masked(obs, actions, query, key, value)
+        return self._related_gathered(obs, actions, query, key, value)
+
+    def _related_masked(self, obs: th.Tensor, actions: th.Tensor, query: th.Tensor,
+                        key: th.Tensor, value: th.Tensor) -> th.Tensor:
+        """Attention over G_i as dense attention masked to the related set, O(N^2)."""
+        distances = pairwise_distances(self.view.positions(obs))
+        mask = related_set(distances, actions, self.lia_alpha)
+        prior = lia_weights(distances, mask, self.lia_beta, self.min_distance).log()
+        return self._dense(query, key, value, prior)
+
+    def _related_gathered(self, obs: th.Tensor, actions: th.Tensor, query: th.Tensor,
+                          key: th.Tensor, value: th.Tensor) -> th.Tensor:
         """Attention over G_i in its two parts, one softmax: the alpha nearest robots gathered
         by index, (B, N, alpha, H, d), and the robots acting on i's task as one dense block
         per task, (B, T, n, n) with n the most robots on one task (those of the nearest that
-        share i's task are counted there)."""
+        share i's task are counted there). Its d-wide work grows with N x |G_i|."""
         batch, _, heads, dim = query.shape
         scale = 1.0 / math.sqrt(dim)
         positions = self.view.positions(obs)
