@@ -27,7 +27,7 @@ from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.type_aliases import Schedule
 from torch import nn
 
-from sb3_swarm.lia import lia_weights, nearest_robots, pairwise_distances, related_set
+from sb3_swarm.lia import nearest_robots, pairwise_distances, related_set
 from sb3_swarm.lia_maddpg.policies import PER_TASK_INPUT, ObservationView, ResidualMLP, SwarmActor
 from sb3_swarm.mappo.policies import MASKED_LOGIT
 
@@ -112,15 +112,15 @@ class AttentionCritic(nn.Module):
         return x.unflatten(-1, (self.heads, -1))
 
     def _dense(self, query: th.Tensor, key: th.Tensor, value: th.Tensor,
-               prior: th.Tensor | None = None) -> th.Tensor:
-        """Attention of every robot over all others; with ``prior`` (B, N, N), log-weights
-        added to the logits (``-inf`` outside the set attended to)."""
+               prior: th.Tensor | None = None, inside: th.Tensor | None = None) -> th.Tensor:
+        """Attention of every robot over the others; optionally only over ``inside`` (B, N, N),
+        with the log-weights ``prior`` (B, N, N) added to the logits."""
         n = query.shape[1]
         logits = th.einsum("bihd,bjhd->bhij", query, key) / math.sqrt(query.shape[-1])
         outside = th.eye(n, dtype=th.bool, device=query.device)
-        if prior is not None:
-            outside = outside | ~th.isfinite(prior[:, None])
-            logits = logits + prior.clamp_min(OUTSIDE)[:, None]
+        if inside is not None:
+            outside = outside | ~inside[:, None]
+            logits = logits + prior[:, None]
         weights = th.softmax(logits.masked_fill(outside, OUTSIDE), -1).masked_fill(outside, 0.0)
         return th.einsum("bhij,bjhd->bihd", weights, value)
 
@@ -142,9 +142,8 @@ class AttentionCritic(nn.Module):
                         key: th.Tensor, value: th.Tensor) -> th.Tensor:
         """Attention over G_i as dense attention masked to the related set, O(N^2)."""
         distances = pairwise_distances(self.view.positions(obs))
-        mask = related_set(distances, actions, self.lia_alpha)
-        prior = lia_weights(distances, mask, self.lia_beta, self.min_distance).log()
-        return self._dense(query, key, value, prior)
+        inside = related_set(distances, actions, self.lia_alpha)
+        return self._dense(query, key, value, self._prior(distances), inside)
 
     def _related_gathered(self, obs: th.Tensor, actions: th.Tensor, query: th.Tensor,
                           key: th.Tensor, value: th.Tensor) -> th.Tensor:
