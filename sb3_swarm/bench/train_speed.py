@@ -1,4 +1,4 @@
-"""LIA_MADDPG update cost versus N for each critic input, and replay memory per transition."""
+"""Update cost versus N: LIA_MADDPG for each critic input (and replay memory per transition), QMIX / LINDA_QMIX, MAAC / LIA_MAAC."""
 
 from __future__ import annotations
 
@@ -9,6 +9,7 @@ import torch as th
 
 from sb3_swarm.envs import make_swarm_vec_env
 from sb3_swarm.lia_maddpg import LIA_MADDPG
+from sb3_swarm.maac import MAAC
 
 
 def measure_update(n_robots: int, critic_input: str, n_tasks: int = 10, batch_size: int = 32,
@@ -88,6 +89,63 @@ def run_qmix_benchmark(sizes=(30, 90, 300), algos=("qmix", "linda_qmix"), batch_
     return rows
 
 
+def run_maac_benchmark(sizes=(30, 90, 300), n_tasks: int = 10, batch_size: int = 32,
+                       repeats: int = 5) -> list[dict]:
+    """Median seconds per MAAC (dense attention) and LIA_MAAC (related set) gradient step,
+    critic and actor, after a warm-up of uniform random tasks; growth from the smallest N."""
+    th.set_num_threads(1)
+    rows = []
+    for attention in ("lia", "dense"):
+        for n in sizes:
+            env = make_swarm_vec_env(n_robots=n, n_tasks=n_tasks, seed=0, action_type="discrete")
+            model = MAAC("MlpPolicy", env, attention=attention, batch_size=batch_size,
+                         learning_starts=n * 40, buffer_size=n * 2000, seed=0)
+            model.learn(n * 40)
+            model.train(1, batch_size)
+            times = []
+            for _ in range(repeats):
+                start = time.perf_counter()
+                model.train(1, batch_size)
+                times.append(time.perf_counter() - start)
+            rows.append({"algo": model.algo_name, "n_robots": n, "grad_step_s": float(np.median(times))})
+    for row in rows:
+        base = next(r for r in rows if r["algo"] == row["algo"])
+        row["growth_vs_smallest"] = row["grad_step_s"] / base["grad_step_s"]
+        row["n_ratio"] = row["n_robots"] / sizes[0]
+    return rows
+
+
+def run_attention_benchmark(sizes=(100, 300, 1000), n_tasks: int = 10, batch_size: int = 8,
+                            repeats: int = 3) -> list[dict]:
+    """Median seconds of one forward and backward pass of the critic's attention alone, on
+    swarm observations with uniform random tasks: MAAC's dense attention, LIA_MAAC's related
+    set as masked dense attention, and as gathered nearest robots plus per-task blocks."""
+    th.set_num_threads(1)
+    rows = []
+    for n in sizes:
+        env = make_swarm_vec_env(n_robots=n, n_tasks=n_tasks, seed=0, action_type="discrete")
+        critic = MAAC("MlpPolicy", env, attention="lia", seed=0).critic
+        obs = th.as_tensor(env.reset()).reshape(1, n, -1).expand(batch_size, -1, -1)
+        actions = th.randint(0, n_tasks, (batch_size, n))
+        tasks = critic.view.per_task(obs)[..., 6:]
+        _, query, key, value = (x.detach().requires_grad_() for x in critic.encode(obs, actions, tasks))
+        paths = {"maac dense": critic._dense, "lia masked dense": critic._related_masked,
+                 "lia gathered": critic._related_gathered}
+        for name, attend in paths.items():
+            times = []
+            for _ in range(repeats):
+                start = time.perf_counter()
+                inputs = (query, key, value) if name == "maac dense" else (obs, actions, query, key, value)
+                attend(*inputs).sum().backward()
+                times.append(time.perf_counter() - start)
+            rows.append({"attention": name, "n_robots": n, "seconds": float(np.median(times))})
+    for row in rows:
+        base = next(r for r in rows if r["attention"] == row["attention"])
+        row["growth_vs_smallest"] = row["seconds"] / base["seconds"]
+        row["n_ratio"] = row["n_robots"] / sizes[0]
+    return rows
+
+
 def main() -> None:
     rows = run_train_benchmark()
     print("| critic | N | grad step (ms) | env step incl. 1 update (ms) | growth vs N=30 | N ratio "
@@ -97,6 +155,16 @@ def main() -> None:
         print(f"| {r['critic_input']} | {r['n_robots']} | {r['grad_step_s'] * 1e3:.1f} | "
               f"{r['env_step_s'] * 1e3:.1f} | {r['growth_vs_smallest']:.2f}x | {r['n_ratio']:.0f}x | "
               f"{r['ratio_vs_lia']:.2f} | {r['buffer_bytes_per_transition']:.0f} | {r['raw_obs_bytes']} |")
+    print("\n| algo | N | grad step (ms) | grad steps/s | growth vs smallest N | N ratio |")
+    print("|---|---|---|---|---|---|")
+    for r in run_maac_benchmark():
+        print(f"| {r['algo']} | {r['n_robots']} | {r['grad_step_s'] * 1e3:.1f} | "
+              f"{1 / r['grad_step_s']:.1f} | {r['growth_vs_smallest']:.2f}x | {r['n_ratio']:.0f}x |")
+    print("\n| attention alone, forward + backward | N | ms | growth vs smallest N | N ratio |")
+    print("|---|---|---|---|---|")
+    for r in run_attention_benchmark():
+        print(f"| {r['attention']} | {r['n_robots']} | {r['seconds'] * 1e3:.1f} | "
+              f"{r['growth_vs_smallest']:.2f}x | {r['n_ratio']:.0f}x |")
 
     print()
     print("| algo | N | grad step (ms) | grad steps/s | growth vs N=30 | N ratio | vs qmix |")

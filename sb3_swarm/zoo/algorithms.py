@@ -71,6 +71,7 @@ def _default_algorithms() -> dict[str, ZooAlgorithm]:
 
     from sb3_swarm.lia_maddpg import LIA_MADDPG
     from sb3_swarm.linda_qmix import LINDA_QMIX
+    from sb3_swarm.maac import LIA_MAAC, MAAC, sample_maac_params
     from sb3_swarm.mappo import LIA_MAPPO, MAPPO, sample_mappo_params
     from sb3_swarm.qmix import QMIX
 
@@ -85,6 +86,8 @@ def _default_algorithms() -> dict[str, ZooAlgorithm]:
         "lia_mappo": ZooAlgorithm(LIA_MAPPO, "discrete", sample_mappo_params, _identity),
         "qmix": ZooAlgorithm(QMIX, "discrete"),
         "linda_qmix": ZooAlgorithm(LINDA_QMIX, "discrete"),
+        "maac": ZooAlgorithm(MAAC, "discrete", sample_maac_params, _identity),
+        "lia_maac": ZooAlgorithm(LIA_MAAC, "discrete", sample_maac_params, _identity),
     }
 
 
