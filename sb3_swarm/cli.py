@@ -96,6 +96,17 @@ def cmd_quickstart(args: argparse.Namespace) -> int:
     return quickstart_main(args.args)
 
 
+def cmd_sweep(args: argparse.Namespace) -> None:
+    from sb3_swarm.sweep import load_spec, run_sweep
+
+    spec = load_spec(args.spec)
+    runs_dir = args.runs_dir or f"runs/{spec.name}"
+    result = run_sweep(spec, runs_dir, ray_address=args.ray_address, workers=args.workers)
+    if result.failed:
+        raise CommandError(f"{len(result.failed)} run(s) failed ({', '.join(result.failed)}); "
+                           f"run the same command again to redo them")
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="sb3-swarm", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
@@ -133,6 +144,14 @@ def build_parser() -> argparse.ArgumentParser:
     render.add_argument("--no-progress", action="store_true")
     _add_backend_flags(render)
     render.set_defaults(func=cmd_render)
+
+    sweep = sub.add_parser("sweep", help="train and evaluate a grid of runs on Ray (sweeps/*.yml)")
+    sweep.add_argument("--spec", required=True, help="sweep spec, e.g. sweeps/paper.yml")
+    sweep.add_argument("--runs-dir", default=None, help="run folders (default runs/<spec name>)")
+    sweep.add_argument("--ray-address", default=None, help="Ray cluster address (default: local Ray)")
+    sweep.add_argument("--workers", type=int, default=None,
+                       help="runs at once (local Ray's CPUs; default: all cores)")
+    sweep.set_defaults(func=cmd_sweep)
 
     bench = sub.add_parser("benchmark", help="speed benchmarks (see benchmarks/RESULTS.md)")
     bench.add_argument("which", choices=["env", "train", "physics"])

@@ -1,0 +1,81 @@
+# The paper's grid (section 4, DESIGN §6): every algorithm of zoo_configs/ trained at
+# N = 30 / 60 / 90 with 10 training seeds, evaluated with and without policy improvement (+pi)
+# on the standard held-out suite (100 scenarios from seed 100000); the N60-M10 models also
+# run at N30-M5, N100-M8 and N300-M10 (the scalability test, Tables III / IV).
+#
+#   sb3-swarm sweep --spec sweeps/paper.yml --runs-dir runs/paper [--ray-address ADDR]
+#   sb3-swarm report runs/paper --out report/paper
+#
+# Budgets, decided before any run (timesteps = robot transitions): N30-M5 and N60-M10 are
+# the n_timesteps of zoo_configs/<algo>.yml as committed; N90-M10 has no yaml entry, so it
+# trains with the N60-M10 entry (conf_entry) for the same number of swarm steps, i.e. 1.5 x
+# the N60-M10 budget. The wall-clock cap (per run and attempt) only guards against a stuck
+# run: a capped run is evaluated as it stands and marked capped in done.json.
+# 7 algorithms x 3 scales x 10 seeds = 210 runs: a cluster's job, not a 2-core session's
+# (see sweeps/session.yml).
+name: paper
+seeds: 10
+scales: [N30-M5, N60-M10, N90-M10]
+heuristics: [greedy, greedy_utility, oracle]
+train: {eval_freq: 25000, eval_episodes: 10, save_freq: 50000}   # validation seeds 90000+
+eval: {scenarios: 100, first_seed: 100000}
+scalability:
+  - {train_scale: N60-M10, run_scales: [N30-M5, N100-M8, N300-M10]}
+algorithms:
+  lia_maddpg:
+    conf: zoo_configs/lia_maddpg.yml
+    conf_entry: N60-M10              # for N90-M10
+    budget: {N30-M5: 90000, N60-M10: 420000, N90-M10: 630000}
+    wall_clock_cap_s: 14400
+  maddpg:
+    conf: zoo_configs/maddpg.yml
+    conf_entry: N60-M10              # for N90-M10
+    budget: {N30-M5: 90000, N60-M10: 300000, N90-M10: 450000}
+    wall_clock_cap_s: 14400
+  dqn:
+    conf: zoo_configs/dqn.yml
+    conf_entry: N60-M10              # for N90-M10
+    budget: {N30-M5: 150000, N60-M10: 300000, N90-M10: 450000}
+    wall_clock_cap_s: 14400
+  ddpg:
+    conf: zoo_configs/ddpg.yml
+    conf_entry: N60-M10              # for N90-M10
+    budget: {N30-M5: 150000, N60-M10: 300000, N90-M10: 450000}
+    wall_clock_cap_s: 14400
+  ppo:
+    conf: zoo_configs/ppo.yml
+    conf_entry: N60-M10              # for N90-M10
+    budget: {N30-M5: 450000, N60-M10: 900000, N90-M10: 1350000}
+    wall_clock_cap_s: 14400
+  mappo:
+    conf: zoo_configs/mappo.yml
+    conf_entry: N60-M10              # for N90-M10
+    budget: {N30-M5: 900000, N60-M10: 1500000, N90-M10: 2250000}
+    wall_clock_cap_s: 14400
+  lia_mappo:
+    conf: zoo_configs/lia_mappo.yml
+    conf_entry: N60-M10              # for N90-M10
+    budget: {N30-M5: 900000, N60-M10: 1500000, N90-M10: 2250000}
+    wall_clock_cap_s: 14400
+# Added by another helper (zoo_configs/{qmix,linda_qmix,maac,lia_maac}.yml); uncomment with
+# budgets from those yamls once they are committed (Table II then also compares lia_maac vs maac).
+#  qmix:
+#    conf: zoo_configs/qmix.yml
+#    conf_entry: N60-M10
+#    budget: {N30-M5: TODO, N60-M10: TODO, N90-M10: TODO}
+#    wall_clock_cap_s: 14400
+#  linda_qmix:
+#    conf: zoo_configs/linda_qmix.yml
+#    conf_entry: N60-M10
+#    budget: {N30-M5: TODO, N60-M10: TODO, N90-M10: TODO}
+#    wall_clock_cap_s: 14400
+#  maac:
+#    conf: zoo_configs/maac.yml
+#    conf_entry: N60-M10
+#    budget: {N30-M5: TODO, N60-M10: TODO, N90-M10: TODO}
+#    wall_clock_cap_s: 14400
+#  lia_maac:
+#    conf: zoo_configs/lia_maac.yml
+#    conf_entry: N60-M10
+#    budget: {N30-M5: TODO, N60-M10: TODO, N90-M10: TODO}
+#    wall_clock_cap_s: 14400

@@ -1,0 +1,169 @@
+"""``sb3-swarm sweep`` on local Ray (sweeps/ci.yml) and ``sb3-swarm report`` on its runs."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+import yaml
+
+pytest.importorskip("ray")
+
+from sb3_swarm.cli import main as cli_main  # noqa: E402
+from sb3_swarm.sweep import SpecError, load_spec, read_done, run_sweep  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
+CI_SPEC = ROOT / "sweeps" / "ci.yml"
+RUNS = ["lia_maddpg/N6-M2/seed0", "lia_maddpg/N6-M2/seed1", "maddpg/N6-M2/seed0", "maddpg/N6-M2/seed1"]
+
+
+def write_spec(tmp_path, **changes):
+    """sweeps/ci.yml with top-level ``changes`` (``None`` deletes a key), conf paths absolute."""
+    raw = yaml.safe_load(CI_SPEC.read_text())
+    for entry in raw["algorithms"].values():
+        entry["conf"] = str(ROOT / entry["conf"])
+    for key, value in changes.items():
+        if value is None:
+            raw.pop(key, None)
+        else:
+            raw[key] = value
+    path = tmp_path / "spec.yml"
+    path.write_text(yaml.safe_dump(raw))
+    return path
+
+
+@pytest.fixture(scope="module")
+def ci_runs(tmp_path_factory):
+    """sweeps/ci.yml swept once into a temporary runs dir."""
+    runs_dir = tmp_path_factory.mktemp("runs")
+    spec = load_spec(write_spec(tmp_path_factory.mktemp("spec")))
+    result = run_sweep(spec, runs_dir, workers=2)
+    assert not result.failed, result.failed
+    return spec, runs_dir
+
+
+def _algo(name, **changes):
+    entry = yaml.safe_load(CI_SPEC.read_text())["algorithms"]["lia_maddpg"]
+    entry["conf"] = str(ROOT / entry["conf"])
+    entry.update(changes)
+    return {name: entry}
+
+
+@pytest.mark.parametrize("changes, field", [
+    ({"seeds": 0}, "seeds: must be >= 1"),
+    ({"seeds": [1, 95000]}, "seeds: training seeds must be < 90000"),
+    ({"scales": ["N6"]}, "scales[0]: unknown preset"),
+    ({"scales": None}, "scales: is required"),
+    ({"algorithms": _algo("sac")}, "algorithms.sac: unknown algorithm"),
+    ({"algorithms": _algo("lia_maddpg", budget=-3)}, "algorithms.lia_maddpg.budget: must be >= 1"),
+    ({"algorithms": _algo("lia_maddpg", budget={"N30-M5": 10})},
+     "algorithms.lia_maddpg.budget: no budget for scale(s) ['N6-M2']"),
+    ({"algorithms": _algo("lia_maddpg", wall_clock_cap_s="1h")}, "algorithms.lia_maddpg.wall_clock_cap_s"),
+    ({"algorithms": _algo("lia_maddpg", conf="nope.yml")}, "algorithms.lia_maddpg.conf: no such file"),
+    ({"algorithms": _algo("lia_maddpg", conf_entry=None)}, "algorithms.lia_maddpg.conf: "),
+    ({"algorithms": _algo("lia_maddpg", lr=1)}, "algorithms.lia_maddpg: unknown key(s) ['lr']"),
+    ({"eval": {"scenarios": 5, "first_seed": 90000}}, "eval.first_seed: must be >= 100000"),
+    ({"env_kwargs": {"max_cycles": 0}}, "env_kwargs: "),
+    ({"heuristics": ["greedy", "smart"]}, "heuristics: must be a list of"),
+    ({"scalability": [{"train_scale": "N60-M10", "run_scales": ["N30-M5"]}]},
+     "scalability[0].train_scale: N60-M10 is not one of scales"),
+    ({"budget": 3}, "top level: unknown key(s) ['budget']"),
+])
+def test_invalid_spec_names_the_field(tmp_path, capsys, changes, field):
+    path = write_spec(tmp_path, **changes)
+    with pytest.raises(SpecError, match=None) as error:
+        load_spec(path)
+    assert str(error.value).startswith(f"{path}: ") and field in str(error.value), str(error.value)
+    assert cli_main(["sweep", "--spec", str(path)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("sb3-swarm sweep: error:") and "\n" not in err and field in err, err
+
+
+def test_shipped_specs_are_valid(monkeypatch):
+    monkeypatch.chdir(ROOT)
+    paper, session = load_spec("sweeps/paper.yml"), load_spec("sweeps/session.yml")
+    assert len(paper.seeds) == 10 and set(paper.scales) == {"N30-M5", "N60-M10", "N90-M10"}
+    scalability = [r for r in paper.runs() if r.scale == "N60-M10"][0]
+    assert scalability.eval_scales == ("N60-M10", "N30-M5", "N100-M8", "N300-M10")
+    assert len(session.seeds) == 1 and session.eval["scenarios"] == 100
+    assert {a.name for a in session.algorithms} == {a.name for a in paper.algorithms}
+
+
+def test_sweep_writes_one_folder_per_run(ci_runs):
+    spec, runs_dir = ci_runs
+    for key in RUNS:
+        folder = runs_dir / key
+        done = read_done(folder)
+        assert done["budget"] == 240 and done["timesteps"] == 240 and not done["capped"]
+        assert "sb3_swarm.train --algo" in done["command"] and done["train_wall_clock_s"] > 0
+        assert (folder / "model.zip").is_file() and (folder / done["zoo_run"] / "evaluations.npz").is_file()
+        for scale in ("N6-M2", "N9-M2"):  # its scale and the scalability entry's
+            summary = (folder / "eval" / scale / "summary.csv").read_text().splitlines()
+            methods = [line.split(",")[0] for line in summary[1:]]
+            assert methods == [done["algo"], f"{done['algo']}+pi", "greedy"]
+            assert len((folder / "eval" / scale / "scenarios.csv").read_text().splitlines()) == 1 + 3 * 5
+    for scale in ("N6-M2", "N9-M2"):
+        summary = (runs_dir / "heuristics" / scale / "summary.csv").read_text()
+        assert {"greedy", "greedy_utility", "oracle"} <= {line.split(",")[0] for line in summary.splitlines()}
+
+
+def test_rerun_skips_finished_and_redoes_a_broken_run(ci_runs):
+    spec, runs_dir = ci_runs
+    stamps = {key: (runs_dir / key / "done.json").stat().st_mtime_ns for key in RUNS}
+    assert run_sweep(spec, runs_dir).skipped == [f"heuristics/{s}" for s in ("N6-M2", "N9-M2")] + RUNS
+    broken = runs_dir / RUNS[2]
+    (broken / "done.json").unlink()
+    (broken / "eval" / "N9-M2" / "summary.csv").unlink()
+    result = run_sweep(spec, runs_dir, workers=1)
+    assert result.done == [RUNS[2]] and not result.failed
+    assert (broken / "eval" / "N9-M2" / "summary.csv").is_file()
+    assert read_done(broken)["command"] is not None  # training was not redone
+    assert all((runs_dir / k / "done.json").stat().st_mtime_ns == stamps[k] for k in RUNS if k != RUNS[2])
+
+
+def _wait_for(predicate, timeout, what):
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        if predicate():
+            return
+        time.sleep(0.2)
+    raise AssertionError(f"timed out waiting for {what}")
+
+
+def _alive(pid):
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().split(")")[-1].split()[0] != "Z"
+    except OSError:
+        return False
+
+
+def test_killed_worker_loses_only_its_run(tmp_path):
+    algorithms = yaml.safe_load(CI_SPEC.read_text())["algorithms"]
+    entry = {**algorithms["lia_maddpg"], "conf": str(ROOT / algorithms["lia_maddpg"]["conf"]),
+             "budget": 900}
+    spec_path = write_spec(tmp_path, seeds=[0], algorithms={"lia_maddpg": entry}, scalability=None,
+                           train={"eval_freq": 300, "eval_episodes": 1, "save_freq": 300})
+    runs_dir = tmp_path / "runs"
+    folder = runs_dir / "lia_maddpg" / "N6-M2" / "seed0"
+    sweep = subprocess.Popen([sys.executable, "-m", "sb3_swarm", "sweep", "--spec", str(spec_path),
+                              "--runs-dir", str(runs_dir), "--workers", "1"],
+                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    try:
+        _wait_for(lambda: (folder / "train" / "lia_maddpg" / "N6-M2_1" / "checkpoints" / "LATEST").is_file(),
+                  120, "the first checkpoint")
+        pids = json.loads((folder / "run.json").read_text())
+        os.kill(pids["pid"], signal.SIGKILL)
+        output, _ = sweep.communicate(timeout=120)
+    finally:
+        sweep.kill()
+    assert sweep.returncode == 2 and "FAILED lia_maddpg/N6-M2/seed0: worker lost" in output, output
+    assert read_done(runs_dir / "heuristics" / "N6-M2") is not None and read_done(folder) is None
+    _wait_for(lambda: not _alive(pids["launcher_pid"]), 30, "the launcher to end with its worker")
+    result = run_sweep(load_spec(spec_path), runs_dir, workers=1)
+    assert result.done == ["lia_maddpg/N6-M2/seed0"] and result.skipped == ["heuristics/N6-M2"]
+    done = read_done(folder)
+    assert done["resumed"] and done["timesteps"] == 900 and "--resume" in done["command"]
