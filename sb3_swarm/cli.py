@@ -107,6 +107,16 @@ def cmd_sweep(args: argparse.Namespace) -> None:
                            f"run the same command again to redo them")
 
 
+def cmd_report(args: argparse.Namespace) -> None:
+    from sb3_swarm.report import write_report
+
+    if args.reps < 1:
+        raise CommandError(f"--reps must be >= 1, got {args.reps}")
+    for number, table in write_report(args.runs_dir, args.out, reps=args.reps).items():
+        print(table if isinstance(table, str) else f"Table {number}: {len(table.rows)} rows")
+    print(f"wrote {args.out}/report.md, tables.tex, plots/")
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="sb3-swarm", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
@@ -152,6 +162,12 @@ def build_parser() -> argparse.ArgumentParser:
     sweep.add_argument("--workers", type=int, default=None,
                        help="runs at once (local Ray's CPUs; default: all cores)")
     sweep.set_defaults(func=cmd_sweep)
+
+    report = sub.add_parser("report", help="Tables I-IV (Markdown, LaTeX) and figures of a sweep's runs")
+    report.add_argument("runs_dir", help="a sweep's runs dir")
+    report.add_argument("--out", default="report", help="output folder")
+    report.add_argument("--reps", type=int, default=2000, help="bootstrap resamples per CI")
+    report.set_defaults(func=cmd_report)
 
     bench = sub.add_parser("benchmark", help="speed benchmarks (see benchmarks/RESULTS.md)")
     bench.add_argument("which", choices=["env", "train", "physics"])

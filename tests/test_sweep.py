@@ -2,6 +2,7 @@
 
 import json
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -167,3 +168,37 @@ def test_killed_worker_loses_only_its_run(tmp_path):
     assert result.done == ["lia_maddpg/N6-M2/seed0"] and result.skipped == ["heuristics/N6-M2"]
     done = read_done(folder)
     assert done["resumed"] and done["timesteps"] == 900 and "--resume" in done["command"]
+
+
+def test_report_has_the_four_tables_with_their_runs(ci_runs, tmp_path, capsys):
+    _, runs_dir = ci_runs
+    out = tmp_path / "report"
+    assert cli_main(["report", str(runs_dir), "--out", str(out), "--reps", "100"]) == 0
+    assert "skipped" not in capsys.readouterr().out
+    text = (out / "report.md").read_text()
+    for number in ("I", "II", "III", "IV"):
+        assert f"## Table {number}:" in text
+    assert "| N6-M2 | lia_maddpg | 2 |" in text and "| N6-M2 | N9-M2 | maddpg | 2 |" in text
+    assert "NATU IQM [95 % CI]" in text and "`heuristics/N9-M2`" in text and "`maddpg/N6-M2/seed1`" in text
+    latex = (out / "tables.tex").read_text()
+    assert latex.count(r"\begin{tabular}") == 4 and r"lia\_maddpg" in latex and "% run: " in latex
+    for name in ("learning_curves", "performance_profile", "dr_table_I", "dr_table_III"):
+        assert (out / "plots" / f"{name}.png").stat().st_size > 1000
+
+
+def test_report_skips_tables_without_their_methods(ci_runs, tmp_path):
+    from sb3_swarm.report import write_report
+
+    _, runs_dir = ci_runs
+    subset = tmp_path / "runs"
+    for part in ("heuristics/N6-M2", "lia_maddpg/N6-M2/seed0/eval/N6-M2"):
+        shutil.copytree(runs_dir / part, subset / part)
+    done = read_done(runs_dir / "lia_maddpg/N6-M2/seed0")
+    (subset / "lia_maddpg/N6-M2/seed0/done.json").write_text(json.dumps({**done, "eval_scales": ["N6-M2"]}))
+    (subset / "maddpg/N6-M2/seed0").mkdir(parents=True)  # an unfinished run
+    tables = write_report(subset, tmp_path / "report", reps=50)
+    assert tables["II"].startswith("Table II skipped: no LIA / no-LIA pair")
+    assert tables["III"].startswith("Table III skipped: no run was evaluated at a scale")
+    assert [row[1] for row in tables["I"].rows] == ["lia_maddpg", "greedy", "greedy_utility", "oracle"]
+    text = (tmp_path / "report" / "report.md").read_text()
+    assert "Table II skipped" in text and "Unfinished runs left out (1): `maddpg/N6-M2/seed0`" in text
