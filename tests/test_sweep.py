@@ -13,6 +13,8 @@ import pytest
 import yaml
 
 pytest.importorskip("ray")
+# one worker runs this whole module (pytest -n 2 --dist loadgroup): the sweep fixture runs once
+pytestmark = pytest.mark.xdist_group("sweep")
 
 from sb3_swarm.cli import main as cli_main  # noqa: E402
 from sb3_swarm.sweep import SpecError, load_spec, read_done, run_sweep  # noqa: E402
