@@ -13,7 +13,7 @@ import pytest
 import yaml
 
 pytest.importorskip("ray")
-# one worker runs this whole module (pytest -n 2 --dist loadgroup): the sweep fixture runs once
+# one worker runs this whole module (pytest -n 2 --dist loadgroup), so the sweep fixture runs once
 pytestmark = pytest.mark.xdist_group("sweep")
 
 from sb3_swarm.cli import main as cli_main  # noqa: E402
@@ -39,7 +39,7 @@ def write_spec(tmp_path, **changes):
     return path
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture(scope="session")  # session: xdist may interleave other modules' tests
 def ci_runs(tmp_path_factory):
     """sweeps/ci.yml swept once into a temporary runs dir."""
     runs_dir = tmp_path_factory.mktemp("runs")
