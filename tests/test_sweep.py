@@ -13,8 +13,6 @@ import pytest
 import yaml
 
 pytest.importorskip("ray")
-# one worker runs this whole module (pytest -n 2 --dist loadgroup), so the sweep fixture runs once
-pytestmark = pytest.mark.xdist_group("sweep")
 
 from sb3_swarm.cli import main as cli_main  # noqa: E402
 from sb3_swarm.sweep import SpecError, load_spec, read_done, run_sweep  # noqa: E402
@@ -39,13 +37,21 @@ def write_spec(tmp_path, **changes):
     return path
 
 
-@pytest.fixture(scope="session")  # session: xdist may interleave other modules' tests
-def ci_runs(tmp_path_factory):
-    """sweeps/ci.yml swept once into a temporary runs dir."""
-    runs_dir = tmp_path_factory.mktemp("runs")
-    spec = load_spec(write_spec(tmp_path_factory.mktemp("spec")))
-    result = run_sweep(spec, runs_dir, workers=2)
-    assert not result.failed, result.failed
+@pytest.fixture(scope="session")
+def ci_runs(tmp_path_factory, worker_id):
+    """sweeps/ci.yml swept once into a runs dir that every xdist worker shares (read-only)."""
+    from filelock import FileLock
+
+    shared = tmp_path_factory.getbasetemp()
+    shared = shared if worker_id == "master" else shared.parent  # this session's, across workers
+    runs_dir, spec_dir = shared / "ci_runs", shared / "ci_spec"
+    with FileLock(str(shared / "ci_runs.lock")):
+        spec_dir.mkdir(exist_ok=True)
+        spec = load_spec(write_spec(spec_dir))
+        if not (shared / "ci_runs.ok").is_file():
+            result = run_sweep(spec, runs_dir, workers=2)
+            assert not result.failed, result.failed
+            (shared / "ci_runs.ok").touch()
     return spec, runs_dir
 
 
@@ -114,8 +120,10 @@ def test_sweep_writes_one_folder_per_run(ci_runs):
         assert {"greedy", "greedy_utility", "oracle"} <= {line.split(",")[0] for line in summary.splitlines()}
 
 
-def test_rerun_skips_finished_and_redoes_a_broken_run(ci_runs):
-    spec, runs_dir = ci_runs
+def test_rerun_skips_finished_and_redoes_a_broken_run(ci_runs, tmp_path):
+    spec, shared = ci_runs
+    runs_dir = tmp_path / "runs"
+    shutil.copytree(shared, runs_dir)
     stamps = {key: (runs_dir / key / "done.json").stat().st_mtime_ns for key in RUNS}
     assert run_sweep(spec, runs_dir).skipped == [f"heuristics/{s}" for s in ("N6-M2", "N9-M2")] + RUNS
     broken = runs_dir / RUNS[2]

@@ -70,6 +70,10 @@ def write_report(runs_dir: str | Path, out: str | Path, reps: int = 2000) -> dic
 
     ``reps`` is the number of bootstrap resamples of every confidence interval.
     """
+    try:
+        import rliable  # noqa: F401
+    except ImportError:
+        raise ValueError("sb3-swarm report needs rliable: pip install 'sb3-swarm[report]'") from None
     with warnings.catch_warnings():  # arch's bootstrap warns about rliable's random_state
         warnings.simplefilter("ignore", FutureWarning)
         return _write_report(load_runs(runs_dir), Path(out), reps)

@@ -82,17 +82,22 @@ def run_sweep(spec: SweepSpec, runs_dir: str | Path, ray_address: str | None = N
     log(f"sweep {spec.path}: {len(tasks)} to do, {len(result.skipped)} finished already, in {runs_dir}")
     if not tasks:
         return result
-    import ray
+    try:
+        import ray
+    except ImportError:
+        raise ValueError("sb3-swarm sweep needs Ray: pip install 'sb3-swarm[sweep]'") from None
 
     started = _start_ray(ray_address, workers)
     try:
+        # a worker that dies is not retried: its run is redone by the next invocation
+        remote = {func: ray.remote(num_cpus=1, max_retries=0)(func)
+                  for func in (execute_run, execute_heuristics)}
         limit = workers or len(tasks)
         queue, in_flight = list(tasks), {}
         while queue or in_flight:
             while queue and len(in_flight) < limit:
                 key, func, args = queue.pop(0)
-                remote = ray.remote(num_cpus=1, max_retries=0)(func)
-                in_flight[remote.remote(*args)] = key
+                in_flight[remote[func].remote(*args)] = key
             ready, _ = ray.wait(list(in_flight), num_returns=1)
             key = in_flight.pop(ready[0])
             try:
