@@ -1,6 +1,7 @@
 # What fits one 2-core working session: the algorithms of sweeps/paper.yml at N30-M5 and
 # N60-M10, one training seed, the yamls' budgets, 100 held-out scenarios, and the N60-M10
-# models also run at N30-M5, N100-M8 and N300-M10. Roughly 2-3 hours on 2 workers;
+# models also run at N30-M5, N100-M8 and N300-M10. About 1.5-2 hours on 2 idle cores (an estimate
+# from the yamls' measured budgets, not timed end to end);
 # a second invocation continues where the first stopped.
 #
 #   sb3-swarm sweep --spec sweeps/session.yml --runs-dir runs/session --workers 2
