@@ -1,0 +1,214 @@
+"""``sb3-swarm sweep`` on local Ray (sweeps/ci.yml) and ``sb3-swarm report`` on its runs."""
+
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+import yaml
+
+pytest.importorskip("ray")
+
+from sb3_swarm.cli import main as cli_main  # noqa: E402
+from sb3_swarm.sweep import SpecError, load_spec, read_done, run_sweep  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
+CI_SPEC = ROOT / "sweeps" / "ci.yml"
+RUNS = ["lia_maddpg/N6-M2/seed0", "lia_maddpg/N6-M2/seed1", "maddpg/N6-M2/seed0", "maddpg/N6-M2/seed1"]
+
+
+def write_spec(tmp_path, **changes):
+    """sweeps/ci.yml with top-level ``changes`` (``None`` deletes a key), conf paths absolute."""
+    raw = yaml.safe_load(CI_SPEC.read_text())
+    for entry in raw["algorithms"].values():
+        entry["conf"] = str(ROOT / entry["conf"])
+    for key, value in changes.items():
+        if value is None:
+            raw.pop(key, None)
+        else:
+            raw[key] = value
+    path = tmp_path / "spec.yml"
+    path.write_text(yaml.safe_dump(raw))
+    return path
+
+
+@pytest.fixture(scope="session")
+def ci_runs(tmp_path_factory, worker_id):
+    """sweeps/ci.yml swept once into a runs dir that every xdist worker shares (read-only)."""
+    from filelock import FileLock
+
+    shared = tmp_path_factory.getbasetemp()
+    shared = shared if worker_id == "master" else shared.parent  # this session's, across workers
+    runs_dir, spec_dir = shared / "ci_runs", shared / "ci_spec"
+    with FileLock(str(shared / "ci_runs.lock")):
+        spec_dir.mkdir(exist_ok=True)
+        spec = load_spec(write_spec(spec_dir))
+        if not (shared / "ci_runs.ok").is_file():
+            result = run_sweep(spec, runs_dir, workers=2)
+            assert not result.failed, result.failed
+            (shared / "ci_runs.ok").touch()
+    return spec, runs_dir
+
+
+def _algo(name, **changes):
+    entry = yaml.safe_load(CI_SPEC.read_text())["algorithms"]["lia_maddpg"]
+    entry["conf"] = str(ROOT / entry["conf"])
+    entry.update(changes)
+    return {name: entry}
+
+
+@pytest.mark.parametrize("changes, field", [
+    ({"seeds": 0}, "seeds: must be >= 1"),
+    ({"seeds": [1, 95000]}, "seeds: training seeds must be < 90000"),
+    ({"scales": ["N6"]}, "scales[0]: unknown preset"),
+    ({"scales": None}, "scales: is required"),
+    ({"algorithms": _algo("sac")}, "algorithms.sac: unknown algorithm"),
+    ({"algorithms": _algo("lia_maddpg", budget=-3)}, "algorithms.lia_maddpg.budget: must be >= 1"),
+    ({"algorithms": _algo("lia_maddpg", budget={"N30-M5": 10})},
+     "algorithms.lia_maddpg.budget: no budget for scale(s) ['N6-M2']"),
+    ({"algorithms": _algo("lia_maddpg", wall_clock_cap_s="1h")}, "algorithms.lia_maddpg.wall_clock_cap_s"),
+    ({"algorithms": _algo("lia_maddpg", conf="nope.yml")}, "algorithms.lia_maddpg.conf: no such file"),
+    ({"algorithms": _algo("lia_maddpg", conf_entry=None)}, "algorithms.lia_maddpg.conf: "),
+    ({"algorithms": _algo("lia_maddpg", lr=1)}, "algorithms.lia_maddpg: unknown key(s) ['lr']"),
+    ({"eval": {"scenarios": 5, "first_seed": 90000}}, "eval.first_seed: must be >= 100000"),
+    ({"env_kwargs": {"max_cycles": 0}}, "env_kwargs: "),
+    ({"heuristics": ["greedy", "smart"]}, "heuristics: must be a list of"),
+    ({"scalability": [{"train_scale": "N60-M10", "run_scales": ["N30-M5"]}]},
+     "scalability[0].train_scale: N60-M10 is not one of scales"),
+    ({"budget": 3}, "top level: unknown key(s) ['budget']"),
+])
+def test_invalid_spec_names_the_field(tmp_path, capsys, changes, field):
+    path = write_spec(tmp_path, **changes)
+    with pytest.raises(SpecError, match=None) as error:
+        load_spec(path)
+    assert str(error.value).startswith(f"{path}: ") and field in str(error.value), str(error.value)
+    assert cli_main(["sweep", "--spec", str(path)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("sb3-swarm sweep: error:") and "\n" not in err and field in err, err
+
+
+def test_shipped_specs_are_valid(monkeypatch):
+    monkeypatch.chdir(ROOT)
+    paper, session = load_spec("sweeps/paper.yml"), load_spec("sweeps/session.yml")
+    assert len(paper.seeds) == 10 and set(paper.scales) == {"N30-M5", "N60-M10", "N90-M10"}
+    scalability = [r for r in paper.runs() if r.scale == "N60-M10"][0]
+    assert scalability.eval_scales == ("N60-M10", "N30-M5", "N100-M8", "N300-M10")
+    assert len(session.seeds) == 1 and session.eval["scenarios"] == 100
+    assert {a.name for a in session.algorithms} == {a.name for a in paper.algorithms}
+
+
+def test_sweep_writes_one_folder_per_run(ci_runs):
+    spec, runs_dir = ci_runs
+    for key in RUNS:
+        folder = runs_dir / key
+        done = read_done(folder)
+        assert done["budget"] == 240 and done["timesteps"] == 240 and not done["capped"]
+        assert "sb3_swarm.train --algo" in done["command"] and done["train_wall_clock_s"] > 0
+        assert (folder / "model.zip").is_file() and (folder / done["zoo_run"] / "evaluations.npz").is_file()
+        for scale in ("N6-M2", "N9-M2"):  # its scale and the scalability entry's
+            summary = (folder / "eval" / scale / "summary.csv").read_text().splitlines()
+            methods = [line.split(",")[0] for line in summary[1:]]
+            assert methods == [done["algo"], f"{done['algo']}+pi", "greedy"]
+            assert len((folder / "eval" / scale / "scenarios.csv").read_text().splitlines()) == 1 + 3 * 5
+    for scale in ("N6-M2", "N9-M2"):
+        summary = (runs_dir / "heuristics" / scale / "summary.csv").read_text()
+        assert {"greedy", "greedy_utility", "oracle"} <= {line.split(",")[0] for line in summary.splitlines()}
+
+
+def test_rerun_skips_finished_and_redoes_a_broken_run(ci_runs, tmp_path):
+    spec, shared = ci_runs
+    runs_dir = tmp_path / "runs"
+    shutil.copytree(shared, runs_dir)
+    stamps = {key: (runs_dir / key / "done.json").stat().st_mtime_ns for key in RUNS}
+    assert run_sweep(spec, runs_dir).skipped == [f"heuristics/{s}" for s in ("N6-M2", "N9-M2")] + RUNS
+    broken = runs_dir / RUNS[2]
+    (broken / "done.json").unlink()
+    (broken / "eval" / "N9-M2" / "summary.csv").unlink()
+    result = run_sweep(spec, runs_dir, workers=1)
+    assert result.done == [RUNS[2]] and not result.failed
+    assert (broken / "eval" / "N9-M2" / "summary.csv").is_file()
+    assert read_done(broken)["command"] is not None  # training was not redone
+    assert all((runs_dir / k / "done.json").stat().st_mtime_ns == stamps[k] for k in RUNS if k != RUNS[2])
+
+
+def _wait_for(predicate, timeout, what):
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        if predicate():
+            return
+        time.sleep(0.2)
+    raise AssertionError(f"timed out waiting for {what}")
+
+
+def _alive(pid):
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().split(")")[-1].split()[0] != "Z"
+    except OSError:
+        return False
+
+
+def test_killed_worker_loses_only_its_run(tmp_path):
+    algorithms = yaml.safe_load(CI_SPEC.read_text())["algorithms"]
+    entry = {**algorithms["lia_maddpg"], "conf": str(ROOT / algorithms["lia_maddpg"]["conf"]),
+             "budget": 900}
+    spec_path = write_spec(tmp_path, seeds=[0], algorithms={"lia_maddpg": entry}, scalability=None,
+                           train={"eval_freq": 300, "eval_episodes": 1, "save_freq": 300})
+    runs_dir = tmp_path / "runs"
+    folder = runs_dir / "lia_maddpg" / "N6-M2" / "seed0"
+    sweep = subprocess.Popen([sys.executable, "-m", "sb3_swarm", "sweep", "--spec", str(spec_path),
+                              "--runs-dir", str(runs_dir), "--workers", "1"],
+                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    try:
+        _wait_for(lambda: (folder / "train" / "lia_maddpg" / "N6-M2_1" / "checkpoints" / "LATEST").is_file(),
+                  120, "the first checkpoint")
+        pids = json.loads((folder / "run.json").read_text())
+        os.kill(pids["pid"], signal.SIGKILL)
+        output, _ = sweep.communicate(timeout=120)
+    finally:
+        sweep.kill()
+    assert sweep.returncode == 2 and "FAILED lia_maddpg/N6-M2/seed0: worker lost" in output, output
+    assert read_done(runs_dir / "heuristics" / "N6-M2") is not None and read_done(folder) is None
+    _wait_for(lambda: not _alive(pids["launcher_pid"]), 30, "the launcher to end with its worker")
+    result = run_sweep(load_spec(spec_path), runs_dir, workers=1)
+    assert result.done == ["lia_maddpg/N6-M2/seed0"] and result.skipped == ["heuristics/N6-M2"]
+    done = read_done(folder)
+    assert done["resumed"] and done["timesteps"] == 900 and "--resume" in done["command"]
+
+
+def test_report_has_the_four_tables_with_their_runs(ci_runs, tmp_path, capsys):
+    _, runs_dir = ci_runs
+    out = tmp_path / "report"
+    assert cli_main(["report", str(runs_dir), "--out", str(out), "--reps", "100"]) == 0
+    assert "skipped" not in capsys.readouterr().out
+    text = (out / "report.md").read_text()
+    for number in ("I", "II", "III", "IV"):
+        assert f"## Table {number}:" in text
+    assert "| N6-M2 | lia_maddpg | 2 |" in text and "| N6-M2 | N9-M2 | maddpg | 2 |" in text
+    assert "NATU IQM [95 % CI]" in text and "`heuristics/N9-M2`" in text and "`maddpg/N6-M2/seed1`" in text
+    latex = (out / "tables.tex").read_text()
+    assert latex.count(r"\begin{tabular}") == 4 and r"lia\_maddpg" in latex and "% run: " in latex
+    for name in ("learning_curves", "performance_profile", "dr_table_I", "dr_table_III"):
+        assert (out / "plots" / f"{name}.png").stat().st_size > 1000
+
+
+def test_report_skips_tables_without_their_methods(ci_runs, tmp_path):
+    from sb3_swarm.report import write_report
+
+    _, runs_dir = ci_runs
+    subset = tmp_path / "runs"
+    for part in ("heuristics/N6-M2", "lia_maddpg/N6-M2/seed0/eval/N6-M2"):
+        shutil.copytree(runs_dir / part, subset / part)
+    done = read_done(runs_dir / "lia_maddpg/N6-M2/seed0")
+    (subset / "lia_maddpg/N6-M2/seed0/done.json").write_text(json.dumps({**done, "eval_scales": ["N6-M2"]}))
+    (subset / "maddpg/N6-M2/seed0").mkdir(parents=True)  # an unfinished run
+    tables = write_report(subset, tmp_path / "report", reps=50)
+    assert tables["II"].startswith("Table II skipped: no LIA / no-LIA pair")
+    assert tables["III"].startswith("Table III skipped: no run was evaluated at a scale")
+    assert [row[1] for row in tables["I"].rows] == ["lia_maddpg", "greedy", "greedy_utility", "oracle"]
+    text = (tmp_path / "report" / "report.md").read_text()
+    assert "Table II skipped" in text and "Unfinished runs left out (1): `maddpg/N6-M2/seed0`" in text
