@@ -1,4 +1,4 @@
-"""Update cost versus N: LIA_MADDPG for each critic input (and replay memory per transition), QMIX / LINDA_QMIX, MAAC / LIA_MAAC."""
+"""Update cost versus N: LIA_MADDPG per critic input (and replay bytes), QMIX, LINDA_QMIX, MAAC, LIA_MAAC."""
 
 from __future__ import annotations
 
