@@ -11,7 +11,7 @@
 # trains with the N60-M10 entry (conf_entry) for the same number of swarm steps, i.e. 1.5 x
 # the N60-M10 budget. The wall-clock cap (per run and attempt) only guards against a stuck
 # run: a capped run is evaluated as it stands and marked capped in done.json.
-# 7 algorithms x 3 scales x 10 seeds = 210 runs: a cluster's job, not a 2-core session's
+# 11 algorithms x 3 scales x 10 seeds = 330 runs: a cluster's job, not a 2-core session's
 # (see sweeps/session.yml).
 name: paper
 seeds: 10
@@ -35,7 +35,7 @@ algorithms:
   dqn:
     conf: zoo_configs/dqn.yml
     conf_entry: N60-M10              # for N90-M10
-    budget: {N30-M5: 150000, N60-M10: 300000, N90-M10: 450000}
+    budget: {N30-M5: 600000, N60-M10: 900000, N90-M10: 1350000}
     wall_clock_cap_s: 14400
   ddpg:
     conf: zoo_configs/ddpg.yml
@@ -57,25 +57,23 @@ algorithms:
     conf_entry: N60-M10              # for N90-M10
     budget: {N30-M5: 900000, N60-M10: 1500000, N90-M10: 2250000}
     wall_clock_cap_s: 14400
-# Added by another helper (zoo_configs/{qmix,linda_qmix,maac,lia_maac}.yml); uncomment with
-# budgets from those yamls once they are committed (Table II then also compares lia_maac vs maac).
-#  qmix:
-#    conf: zoo_configs/qmix.yml
-#    conf_entry: N60-M10
-#    budget: {N30-M5: TODO, N60-M10: TODO, N90-M10: TODO}
-#    wall_clock_cap_s: 14400
-#  linda_qmix:
-#    conf: zoo_configs/linda_qmix.yml
-#    conf_entry: N60-M10
-#    budget: {N30-M5: TODO, N60-M10: TODO, N90-M10: TODO}
-#    wall_clock_cap_s: 14400
-#  maac:
-#    conf: zoo_configs/maac.yml
-#    conf_entry: N60-M10
-#    budget: {N30-M5: TODO, N60-M10: TODO, N90-M10: TODO}
-#    wall_clock_cap_s: 14400
-#  lia_maac:
-#    conf: zoo_configs/lia_maac.yml
-#    conf_entry: N60-M10
-#    budget: {N30-M5: TODO, N60-M10: TODO, N90-M10: TODO}
-#    wall_clock_cap_s: 14400
+  qmix:
+    conf: zoo_configs/qmix.yml
+    conf_entry: N60-M10              # for N90-M10
+    budget: {N30-M5: 270000, N60-M10: 360000, N90-M10: 540000}
+    wall_clock_cap_s: 14400
+  linda_qmix:
+    conf: zoo_configs/linda_qmix.yml
+    conf_entry: N60-M10              # for N90-M10
+    budget: {N30-M5: 165000, N60-M10: 222000, N90-M10: 333000}
+    wall_clock_cap_s: 14400
+  maac:
+    conf: zoo_configs/maac.yml
+    conf_entry: N60-M10              # for N90-M10
+    budget: {N30-M5: 105000, N60-M10: 192000, N90-M10: 288000}
+    wall_clock_cap_s: 14400
+  lia_maac:
+    conf: zoo_configs/lia_maac.yml
+    conf_entry: N60-M10              # for N90-M10
+    budget: {N30-M5: 105000, N60-M10: 192000, N90-M10: 288000}
+    wall_clock_cap_s: 14400

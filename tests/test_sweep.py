@@ -80,6 +80,8 @@ def _algo(name, **changes):
     ({"heuristics": ["greedy", "smart"]}, "heuristics: must be a list of"),
     ({"scalability": [{"train_scale": "N60-M10", "run_scales": ["N30-M5"]}]},
      "scalability[0].train_scale: N60-M10 is not one of scales"),
+    ({"scalability": [{"train_scale": "N6-M2", "run_scales": ["N9-M2"], "algorithms": ["sac"]}]},
+     "scalability[0].algorithms: must be a list of the spec's algorithms"),
     ({"budget": 3}, "top level: unknown key(s) ['budget']"),
 ])
 def test_invalid_spec_names_the_field(tmp_path, capsys, changes, field):
@@ -99,6 +101,10 @@ def test_shipped_specs_are_valid(monkeypatch):
     scalability = [r for r in paper.runs() if r.scale == "N60-M10"][0]
     assert scalability.eval_scales == ("N60-M10", "N30-M5", "N100-M8", "N300-M10")
     assert len(session.seeds) == 1 and session.eval["scenarios"] == 100
+    # the session's scalability entry names the algorithms it applies to
+    extra = {r.key: r.eval_scales for r in session.runs() if len(r.eval_scales) > 1}
+    assert extra == {f"{a}/N60-M10/seed0": ("N60-M10", "N30-M5", "N100-M8", "N300-M10")
+                     for a in ("lia_maddpg", "lia_mappo")}
     assert {a.name for a in session.algorithms} == {a.name for a in paper.algorithms}
 
 

@@ -18,6 +18,7 @@ A spec looks like::
         hyperparams: {}              # optional: -params overrides
     scalability:                     # trained at train_scale, also evaluated at run_scales
       - {train_scale: N60-M10, run_scales: [N30-M5, N100-M8, N300-M10]}
+        # optional in an entry: algorithms: [lia_maddpg, ...] (default: every algorithm)
 
 Relative paths are relative to the working directory, as on the ``sb3-swarm train``
 command line. Any invalid value raises :class:`SpecError` naming the field.
@@ -86,14 +87,15 @@ class SweepSpec:
     env_kwargs: dict[str, Any]
     train: dict[str, int]
     eval: dict[str, int]
-    scalability: tuple[tuple[str, tuple[str, ...]], ...]
+    scalability: tuple[tuple[str, tuple[str, ...], tuple[str, ...] | None], ...]
 
     def runs(self) -> list[RunSpec]:
         """Every run of the grid, algorithm-major."""
-        extra: dict[str, list[str]] = {}
-        for train_scale, run_scales in self.scalability:
-            extra.setdefault(train_scale, []).extend(s for s in run_scales if s != train_scale)
-        return [RunSpec(algo, scale, seed, tuple(dict.fromkeys([scale, *extra.get(scale, [])])))
+        def extra(algo: str, scale: str) -> list[str]:
+            return [s for train_scale, run_scales, algos in self.scalability if train_scale == scale
+                    and (algos is None or algo in algos) for s in run_scales if s != scale]
+
+        return [RunSpec(algo, scale, seed, tuple(dict.fromkeys([scale, *extra(algo.name, scale)])))
                 for algo in self.algorithms for scale in self.scales for seed in self.seeds]
 
     def eval_scales(self) -> list[str]:
@@ -234,13 +236,20 @@ def load_spec(path: str | Path) -> SweepSpec:
         raise _fail(path, "scalability", "must be a list of {train_scale, run_scales}")
     for k, item in enumerate(entries):
         where = f"scalability[{k}]"
-        item = _mapping(path, where, item, {"train_scale", "run_scales"})
+        item = _mapping(path, where, item, {"train_scale", "run_scales", "algorithms"})
         if "train_scale" not in item or "run_scales" not in item:
             raise _fail(path, where, "needs train_scale and run_scales")
         train_scale = _scale(path, f"{where}.train_scale", item["train_scale"])
         if train_scale not in scales:
             raise _fail(path, f"{where}.train_scale", f"{train_scale} is not one of scales {list(scales)}")
-        scalability.append((train_scale, _scales(path, f"{where}.run_scales", item["run_scales"])))
+        algos = item.get("algorithms")
+        if algos is not None:
+            known = {a.name for a in algorithms}
+            if not isinstance(algos, list) or not algos or not set(algos) <= known:
+                raise _fail(path, f"{where}.algorithms", f"must be a list of the spec's algorithms "
+                            f"{sorted(known)}, got {algos!r}")
+            algos = tuple(algos)
+        scalability.append((train_scale, _scales(path, f"{where}.run_scales", item["run_scales"]), algos))
     name = raw.get("name", path.stem)
     if not isinstance(name, str) or not name or "/" in name:
         raise _fail(path, "name", f"must be a non-empty string without '/', got {name!r}")
