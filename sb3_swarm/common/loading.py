@@ -6,7 +6,7 @@ from typing import Any
 
 import torch as th
 
-from sb3_swarm.common.metadata import check_model_file
+from sb3_swarm.common.metadata import check_compatible, check_model_file, make_metadata
 from sb3_swarm.envs.config import SwarmConfig
 
 
@@ -16,6 +16,22 @@ class SwarmLoadMixin:
     @classmethod
     def _swarm_config_of(cls, env) -> SwarmConfig:
         raise NotImplementedError
+
+    def _bind_swarm_metadata(self, algo_name: str) -> SwarmConfig | None:
+        """In ``_setup_model``: check the env against a loaded model's metadata, or write the
+        metadata of a new model; set ``n_robots``. Returns the env's config (``None`` without env)."""
+        saved = getattr(self, "swarm_metadata", None)
+        if self.env is None:
+            if saved is None:
+                raise ValueError(f"{type(self).__name__} needs a swarm env to build its model")
+            return None
+        config = self._swarm_config_of(self.env)
+        if saved is not None:
+            check_compatible(saved, config)
+        else:
+            self.swarm_metadata = make_metadata(algo_name, config)
+        self.n_robots = config.n_robots
+        return config
 
     @classmethod
     def load(cls, path, env=None, device: th.device | str = "auto",

@@ -18,8 +18,6 @@ from torch.nn import functional as F
 from sb3_swarm.common.loading import SwarmLoadMixin
 from sb3_swarm.common.metadata import (
     ModelMismatchError,
-    check_compatible,
-        make_metadata,
 )
 from sb3_swarm.envs.config import SwarmConfig
 from sb3_swarm.lia_maddpg.buffers import JointReplayBuffer, JointSamples
@@ -150,20 +148,11 @@ class LIA_MADDPG(SwarmLoadMixin, OffPolicyAlgorithm):
 
     # ------------------------------------------------------------------ setup
     def _setup_model(self) -> None:
-        saved = getattr(self, "swarm_metadata", None)
-        if self.env is not None:
-            config = swarm_config_of(self.env)
-            if saved is not None:
-                check_compatible(saved, config)
-                if self.critic_input == "joint" and saved["trained_n_robots"] != config.n_robots:
-                    raise ModelMismatchError(
-                        f"a joint-critic (MADDPG) model is built for n_robots="
-                        f"{saved['trained_n_robots']}; the env has {config.n_robots}")
-            else:
-                self.swarm_metadata = make_metadata("lia_maddpg", config)
-            self.n_robots = config.n_robots
-        elif saved is None:
-            raise ValueError("LIA_MADDPG needs a swarm env to build its model")
+        config = self._bind_swarm_metadata("lia_maddpg")
+        trained = self.swarm_metadata["trained_n_robots"]
+        if config is not None and self.critic_input == "joint" and trained != config.n_robots:
+            raise ModelMismatchError(f"a joint-critic (MADDPG) model is built for n_robots="
+                                     f"{trained}; the env has {config.n_robots}")
         max_tasks, obs_alpha = self.swarm_metadata["max_tasks"], self.swarm_metadata["alpha"]
         self.policy_kwargs = {**self.policy_kwargs, "max_tasks": max_tasks,
                               "obs_alpha": obs_alpha,

@@ -21,7 +21,6 @@ from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedul
 from stable_baselines3.common.utils import polyak_update
 
 from sb3_swarm.common.loading import SwarmLoadMixin
-from sb3_swarm.common.metadata import check_compatible, make_metadata
 from sb3_swarm.envs.config import SwarmConfig
 from sb3_swarm.lia_maddpg import LIA_MADDPG
 from sb3_swarm.lia_maddpg.buffers import JointReplayBuffer, JointSamples
@@ -118,16 +117,7 @@ class MAAC(SwarmLoadMixin, OffPolicyAlgorithm):
 
     # ------------------------------------------------------------------ setup
     def _setup_model(self) -> None:
-        saved = getattr(self, "swarm_metadata", None)
-        if self.env is not None:
-            config = discrete_swarm_config_of(self.env, type(self).__name__)
-            if saved is not None:
-                check_compatible(saved, config)
-            else:
-                self.swarm_metadata = make_metadata(self.algo_name, config)
-            self.n_robots = config.n_robots
-        elif saved is None:
-            raise ValueError(f"{type(self).__name__} needs a swarm env to build its model")
+        self._bind_swarm_metadata(self.algo_name)
         self.policy_kwargs = {**self.policy_kwargs, "max_tasks": self.swarm_metadata["max_tasks"],
                               "obs_alpha": self.swarm_metadata["alpha"],
                               "actor_learning_rate": self.actor_learning_rate,

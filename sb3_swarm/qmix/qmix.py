@@ -15,7 +15,6 @@ from stable_baselines3.common.utils import LinearSchedule, get_parameters_by_nam
 from stable_baselines3.common.vec_env import unwrap_vec_normalize
 
 from sb3_swarm.common.loading import SwarmLoadMixin
-from sb3_swarm.common.metadata import check_compatible, make_metadata
 from sb3_swarm.envs.config import SwarmConfig
 from sb3_swarm.lia_maddpg import LIA_MADDPG
 from sb3_swarm.lia_maddpg.buffers import JointReplayBuffer, JointSamples
@@ -110,25 +109,8 @@ class QMIX(SwarmLoadMixin, OffPolicyAlgorithm):
             self._setup_model()
 
     # ------------------------------------------------------------------ setup
-    def _swarm_config(self) -> SwarmConfig:
-        config = discrete_swarm_config_of(self.env, type(self).__name__)
-        normalizer = unwrap_vec_normalize(self.env)
-        if normalizer is not None and getattr(normalizer, "norm_obs", False):
-            raise ValueError(f"{type(self).__name__} reads positions and task flags from the raw "
-                             "observations: use VecNormalize(norm_obs=False)")
-        return config
-
     def _setup_model(self) -> None:
-        saved = getattr(self, "swarm_metadata", None)
-        if self.env is not None:
-            config = self._swarm_config()
-            if saved is not None:
-                check_compatible(saved, config)
-            else:
-                self.swarm_metadata = make_metadata(self.algo_name, config)
-            self.n_robots = config.n_robots
-        elif saved is None:
-            raise ValueError(f"{type(self).__name__} needs a swarm env to build its model")
+        self._bind_swarm_metadata(self.algo_name)
         self.policy_kwargs = {**self.policy_kwargs, "max_tasks": self.swarm_metadata["max_tasks"],
                               "obs_alpha": self.swarm_metadata["alpha"]}
         self.replay_buffer_kwargs = {"n_robots": self.n_robots, "n_steps": self.n_steps,
@@ -143,7 +125,12 @@ class QMIX(SwarmLoadMixin, OffPolicyAlgorithm):
 
     @classmethod
     def _swarm_config_of(cls, env) -> SwarmConfig:
-        return discrete_swarm_config_of(env, cls.__name__)
+        config = discrete_swarm_config_of(env, cls.__name__)
+        normalizer = unwrap_vec_normalize(env)
+        if normalizer is not None and getattr(normalizer, "norm_obs", False):
+            raise ValueError(f"{cls.__name__} reads positions and task flags from the raw "
+                             "observations: use VecNormalize(norm_obs=False)")
+        return config
 
     # ------------------------------------------------------------------ acting
     def _sample_action(self, learning_starts: int, action_noise=None,
