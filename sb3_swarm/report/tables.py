@@ -84,8 +84,10 @@ def _by_n(scales):
 
 def table_one(runs: RunsDir, reps: int) -> Table | None:
     """Table I: all methods per training scale."""
-    table = Table("I", "All methods at each training scale (DR: best of all methods but the oracle)",
-                  ["scale", "method", "seeds", "NATU", "NATC", "DR"])
+    table = Table("I", "All methods at each training scale (DR: best of all methods but the oracle; "
+                  "DR vs greedy: pairwise; budget and training wall-clock: mean over seeds)",
+                  ["scale", "method", "seeds", "NATU", "NATC", "DR", "DR vs greedy", "timesteps",
+                   "train min"])
     for scale in runs.train_scales():
         baseline = runs.heuristics.get(scale)
         learned = {algo: runs.seeds(algo, scale) for algo in runs.algorithms()}
@@ -99,18 +101,26 @@ def table_one(runs: RunsDir, reps: int) -> Table | None:
                                 if m in baseline.utility})
             for method, share in best_of_all_dr(contest).items():
                 dr.setdefault(method, []).append(share)
+        greedy = baseline.utility.get("greedy") if baseline is not None else None
         for algo, seeds in learned.items():
             evals = [run.evals[scale] for run in seeds.values()]
+            vs_greedy = (seed_stat([pairwise_dr(e.utility[algo], greedy) for e in evals], reps)
+                         if greedy is not None else "-")
+            done = [run.done for run in seeds.values()]
             table.rows.append([scale, algo, len(evals),
                                seed_stat([np.nanmean(e.natu[algo]) for e in evals], reps),
                                seed_stat([np.mean(e.natc[algo]) for e in evals], reps),
-                               seed_stat(dr[algo], reps)])
+                               seed_stat(dr[algo], reps), vs_greedy,
+                               int(np.mean([d["timesteps"] for d in done])),
+                               round(float(np.mean([d["train_wall_clock_s"] for d in done])) / 60, 1)])
             table.sources += [run.folder for run in seeds.values()]
         if baseline is not None:
             for method in (m for m in BASELINES if m in baseline.utility):
+                vs_greedy = (seed_stat([pairwise_dr(baseline.utility[method], greedy)])
+                             if greedy is not None else "-")
                 table.rows.append([scale, method, "-", seed_stat([np.nanmean(baseline.natu[method])]),
                                    seed_stat([np.mean(baseline.natc[method])]),
-                                   seed_stat(dr[method], reps) if method in dr else "-"])
+                                   seed_stat(dr[method], reps) if method in dr else "-", vs_greedy, "-", "-"])
             table.sources.append(baseline.folder)
     return table if table.rows else None
 
