@@ -3,8 +3,11 @@
 # LIA_MAPPO trained at N60-M10 also run at N30-M5, N100-M8 and N300-M10 (Table III).
 # Budgets: the yamls' n_timesteps, except LIA_MADDPG / MADDPG at N60-M10: 180k instead of 420k
 # (validation NATU of the three expected-Q seeds plateaued at 150k-180k: policies/lia_maddpg-N60-M10.md).
-# Every run is also capped at 420 s of wall-clock (two workers on the two cores: about 420 s of
-# CPU each); a capped run is evaluated as it stands and marked "capped" in its done.json.
+# Wall-clock cap per run: 1200 s for LIA_MADDPG / MADDPG (about 210 timesteps/s at N60-M10 with
+# two workers), 600 s for the others (two workers on the two cores: about as much CPU each);
+# a capped run is evaluated as it stands and marked "capped" in its done.json. (The first pass
+# ran with 420 s for every run; the runs it capped were continued from their checkpoints under
+# these caps, their earlier training time counted against them.)
 #
 #   sb3-swarm sweep --spec sweeps/session.yml --runs-dir runs/session --workers 2
 #   sb3-swarm report runs/session --out benchmarks/paper/session
@@ -20,44 +23,44 @@ algorithms:
   lia_maddpg:
     conf: zoo_configs/lia_maddpg.yml
     budget: {N30-M5: 90000, N60-M10: 180000}
-    wall_clock_cap_s: 420
+    wall_clock_cap_s: 1200
   maddpg:
     conf: zoo_configs/maddpg.yml
     budget: {N30-M5: 90000, N60-M10: 180000}
-    wall_clock_cap_s: 420
+    wall_clock_cap_s: 1200
   dqn:
     conf: zoo_configs/dqn.yml
     budget: {N30-M5: 600000, N60-M10: 900000}
-    wall_clock_cap_s: 420
+    wall_clock_cap_s: 600
   ddpg:
     conf: zoo_configs/ddpg.yml
     budget: {N30-M5: 150000, N60-M10: 300000}
-    wall_clock_cap_s: 420
+    wall_clock_cap_s: 600
   ppo:
     conf: zoo_configs/ppo.yml
     budget: {N30-M5: 450000, N60-M10: 900000}
-    wall_clock_cap_s: 420
+    wall_clock_cap_s: 600
   mappo:
     conf: zoo_configs/mappo.yml
     budget: {N30-M5: 900000, N60-M10: 1500000}
-    wall_clock_cap_s: 420
+    wall_clock_cap_s: 600
   lia_mappo:
     conf: zoo_configs/lia_mappo.yml
     budget: {N30-M5: 900000, N60-M10: 1500000}
-    wall_clock_cap_s: 420
+    wall_clock_cap_s: 600
   qmix:
     conf: zoo_configs/qmix.yml
     budget: {N30-M5: 270000, N60-M10: 360000}
-    wall_clock_cap_s: 420
+    wall_clock_cap_s: 600
   linda_qmix:
     conf: zoo_configs/linda_qmix.yml
     budget: {N30-M5: 165000, N60-M10: 222000}
-    wall_clock_cap_s: 420
+    wall_clock_cap_s: 600
   maac:
     conf: zoo_configs/maac.yml
     budget: {N30-M5: 105000, N60-M10: 192000}
-    wall_clock_cap_s: 420
+    wall_clock_cap_s: 600
   lia_maac:
     conf: zoo_configs/lia_maac.yml
     budget: {N30-M5: 105000, N60-M10: 192000}
-    wall_clock_cap_s: 420
+    wall_clock_cap_s: 600

@@ -142,6 +142,23 @@ def test_rerun_skips_finished_and_redoes_a_broken_run(ci_runs, tmp_path):
     assert all((runs_dir / k / "done.json").stat().st_mtime_ns == stamps[k] for k in RUNS if k != RUNS[2])
 
 
+def test_a_capped_run_continues_when_its_cap_is_raised(ci_runs, tmp_path):
+    from sb3_swarm.sweep.runner import CAP_SLACK_S, run_is_done
+
+    spec, shared = ci_runs
+    runs_dir = tmp_path / "runs"
+    shutil.copytree(shared, runs_dir)
+    run = next(r for r in spec.runs() if r.key == RUNS[0])
+    done_path = runs_dir / run.key / "done.json"
+    done = json.loads(done_path.read_text())
+    cap = run.algo.wall_clock_cap_s
+    for seconds, finished in ((cap, True), (cap - 2 * CAP_SLACK_S, False)):
+        done_path.write_text(json.dumps({**done, "capped": True, "train_wall_clock_s": seconds}))
+        assert run_is_done(spec, runs_dir, run) is finished, seconds
+    done_path.write_text(json.dumps({**done, "capped": False, "train_wall_clock_s": 1.0}))
+    assert run_is_done(spec, runs_dir, run)
+
+
 def _wait_for(predicate, timeout, what):
     end = time.monotonic() + timeout
     while time.monotonic() < end:

@@ -44,6 +44,8 @@ from sb3_swarm.zoo.checkpoint import CHECKPOINTS, LATEST, CheckpointError, read_
 DONE = "done.json"
 TRAINED = "trained.json"
 HEURISTICS_DIR = "heuristics"
+#: A capped run whose training took this much less than the spec's cap is continued.
+CAP_SLACK_S = 60.0
 #: Seconds a capped launcher gets to write its checkpoint after SIGTERM.
 TERM_GRACE_S = 120
 
@@ -74,12 +76,19 @@ def _eval_settings(spec: SweepSpec) -> dict[str, Any]:
     return {**spec.eval, "env_kwargs": spec.env_kwargs}
 
 
+def cap_was_raised(record: dict[str, Any], run: RunSpec) -> bool:
+    """Whether a run stopped by its wall-clock cap has time left under the spec's (raised) cap."""
+    return bool(record.get("capped")) and \
+        record.get("train_wall_clock_s", 0.0) + CAP_SLACK_S < run.algo.wall_clock_cap_s
+
+
 def run_is_done(spec: SweepSpec, runs_dir: Path, run: RunSpec) -> bool:
-    """Whether the run finished with the spec's budget, evaluation settings and scales."""
+    """Whether the run finished with the spec's budget, evaluation settings, scales and cap."""
     done = read_done(run_folder(runs_dir, run))
     return (done is not None and done.get("budget") == run.algo.budget[run.scale]
             and done.get("eval") == _eval_settings(spec)
-            and set(run.eval_scales) <= set(done.get("eval_scales", [])))
+            and set(run.eval_scales) <= set(done.get("eval_scales", []))
+            and not cap_was_raised(done, run))
 
 
 def heuristics_are_done(spec: SweepSpec, runs_dir: Path, scale: str) -> bool:
@@ -182,19 +191,22 @@ def _last_line(path: Path) -> str:
 def train_run(spec: SweepSpec, run: RunSpec, folder: Path) -> dict[str, Any]:
     """Train (or resume, or skip training of) ``run``; return what ``done.json`` records of it."""
     trained = folder / TRAINED
-    if trained.is_file() and (folder / "model.zip").is_file():
-        return json.loads(trained.read_text())  # trained already; only the evaluation was lost
+    previous = json.loads(trained.read_text()) if trained.is_file() else None
+    if previous is not None and (folder / "model.zip").is_file() and not cap_was_raised(previous, run):
+        return previous  # trained already; only the evaluation was lost
     train_dir = folder / "train"
     zoo = _zoo_run(train_dir, run)
     resumed = zoo is not None and (zoo / CHECKPOINTS / LATEST).is_file()
+    # a capped run continued under a raised cap: its earlier training time counts against the cap
+    spent = previous.get("train_wall_clock_s", 0.0) if resumed and previous is not None else 0.0
     if resumed:
         command = [sys.executable, "-m", "sb3_swarm.train", "--resume", str(zoo)]
     else:
         shutil.rmtree(train_dir, ignore_errors=True)
         command = train_command(spec, run, folder)
     start = time.perf_counter()
-    rc, capped = _launch(command, folder, run.algo.wall_clock_cap_s)
-    seconds = time.perf_counter() - start
+    rc, capped = _launch(command, folder, max(run.algo.wall_clock_cap_s - spent, CAP_SLACK_S))
+    seconds = spent + time.perf_counter() - start
     zoo = _zoo_run(train_dir, run)
     if not (rc == 0 or (capped and rc == 130)) or zoo is None:
         raise RunFailed(f"training exited with status {rc}: {_last_line(folder / 'train.log')} "
