@@ -203,6 +203,29 @@ def test_killed_worker_loses_only_its_run(tmp_path):
     assert done["resumed"] and done["timesteps"] == 900 and "--resume" in done["command"]
 
 
+def test_ctrl_c_of_the_sweep_checkpoints_the_runs_in_flight(tmp_path):
+    algorithms = yaml.safe_load(CI_SPEC.read_text())["algorithms"]
+    entry = {**algorithms["lia_maddpg"], "conf": str(ROOT / algorithms["lia_maddpg"]["conf"]),
+             "budget": 100_000}
+    spec_path = write_spec(tmp_path, seeds=[0], algorithms={"lia_maddpg": entry}, scalability=None,
+                           train={"eval_freq": 100_000, "eval_episodes": 1, "save_freq": 100_000})
+    runs_dir = tmp_path / "runs"
+    folder = runs_dir / "lia_maddpg" / "N6-M2" / "seed0"
+    sweep = subprocess.Popen([sys.executable, "-m", "sb3_swarm", "sweep", "--spec", str(spec_path),
+                              "--runs-dir", str(runs_dir), "--workers", "1"],
+                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    try:
+        log = folder / "train.log"
+        _wait_for(lambda: log.is_file() and "total_timesteps" in log.read_text(), 120, "training")
+        sweep.send_signal(signal.SIGINT)
+        output, _ = sweep.communicate(timeout=180)
+    finally:
+        sweep.kill()
+    assert sweep.returncode != 0 and "interrupted: checkpointing 1 run(s) in flight" in output, output
+    assert (folder / "train" / "lia_maddpg" / "N6-M2_1" / "checkpoints" / "LATEST").is_file(), output
+    assert read_done(folder) is None
+
+
 def test_report_has_the_four_tables_with_their_runs(ci_runs, tmp_path, capsys):
     _, runs_dir = ci_runs
     out = tmp_path / "report"

@@ -151,6 +151,31 @@ def train_command(spec: SweepSpec, run: RunSpec, folder: Path) -> list[str]:
     return command
 
 
+def stop_launchers(runs_dir: Path, keys: list[str], grace_s: float = TERM_GRACE_S) -> None:
+    """SIGTERM the launchers of the runs ``keys`` (each writes a checkpoint) and wait for them,
+    so that stopping a sweep loses no training; for the sweep's Ctrl-C, before Ray goes down."""
+    pids = []
+    for key in keys:
+        try:
+            pid = json.loads((Path(runs_dir) / key / "run.json").read_text())["launcher_pid"]
+            os.kill(pid, signal.SIGTERM)
+            pids.append(pid)
+        except (OSError, ValueError, KeyError):
+            continue  # not started, finished already, or no launcher (heuristics)
+    deadline = time.monotonic() + grace_s
+    while pids and time.monotonic() < deadline:
+        time.sleep(0.5)
+        pids = [pid for pid in pids if _running(pid)]
+
+
+def _running(pid: int) -> bool:
+    try:
+        with open(f"/proc/{pid}/stat") as handle:
+            return handle.read().split(") ")[-1][0] != "Z"
+    except OSError:
+        return False
+
+
 def _die_with_parent() -> None:
     """In the launcher's process: get SIGTERM (a checkpoint) when the worker dies (Linux)."""
     try:

@@ -19,6 +19,7 @@ from sb3_swarm.sweep.runner import (
     execute_run,
     heuristics_are_done,
     run_is_done,
+    stop_launchers,
 )
 from sb3_swarm.sweep.spec import SweepSpec
 
@@ -88,12 +89,13 @@ def run_sweep(spec: SweepSpec, runs_dir: str | Path, ray_address: str | None = N
         raise ValueError("sb3-swarm sweep needs Ray: pip install 'sb3-swarm[sweep]'") from None
 
     started = _start_ray(ray_address, workers)
+    in_flight: dict[Any, str] = {}
     try:
         # a worker that dies is not retried: its run is redone by the next invocation
         remote = {func: ray.remote(num_cpus=1, max_retries=0)(func)
                   for func in (execute_run, execute_heuristics)}
         limit = workers or len(tasks)
-        queue, in_flight = list(tasks), {}
+        queue = list(tasks)
         while queue or in_flight:
             while queue and len(in_flight) < limit:
                 key, func, args = queue.pop(0)
@@ -111,6 +113,10 @@ def run_sweep(spec: SweepSpec, runs_dir: str | Path, ray_address: str | None = N
             else:
                 result.failed[key] = outcome["error"]
                 log(f"FAILED {key}: {outcome['error']}")
+    except KeyboardInterrupt:
+        log(f"interrupted: checkpointing {len(in_flight)} run(s) in flight; run the same command to continue")
+        stop_launchers(runs_dir, list(in_flight.values()))
+        raise
     finally:
         if started:
             ray.shutdown()
