@@ -175,17 +175,22 @@ def _alive(pid):
         return False
 
 
-def test_killed_worker_loses_only_its_run(tmp_path):
+def _start_one_run_sweep(tmp_path, budget, every):
+    """A sweep of one LIA_MADDPG run in a subprocess: (process, spec path, runs dir, run folder)."""
     algorithms = yaml.safe_load(CI_SPEC.read_text())["algorithms"]
     entry = {**algorithms["lia_maddpg"], "conf": str(ROOT / algorithms["lia_maddpg"]["conf"]),
-             "budget": 900}
+             "budget": budget}
     spec_path = write_spec(tmp_path, seeds=[0], algorithms={"lia_maddpg": entry}, scalability=None,
-                           train={"eval_freq": 300, "eval_episodes": 1, "save_freq": 300})
+                           train={"eval_freq": every, "eval_episodes": 1, "save_freq": every})
     runs_dir = tmp_path / "runs"
-    folder = runs_dir / "lia_maddpg" / "N6-M2" / "seed0"
     sweep = subprocess.Popen([sys.executable, "-m", "sb3_swarm", "sweep", "--spec", str(spec_path),
                               "--runs-dir", str(runs_dir), "--workers", "1"],
                              stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    return sweep, spec_path, runs_dir, runs_dir / "lia_maddpg" / "N6-M2" / "seed0"
+
+
+def test_killed_worker_loses_only_its_run(tmp_path):
+    sweep, spec_path, runs_dir, folder = _start_one_run_sweep(tmp_path, 900, 300)
     try:
         _wait_for(lambda: (folder / "train" / "lia_maddpg" / "N6-M2_1" / "checkpoints" / "LATEST").is_file(),
                   120, "the first checkpoint")
@@ -204,16 +209,7 @@ def test_killed_worker_loses_only_its_run(tmp_path):
 
 
 def test_ctrl_c_of_the_sweep_checkpoints_the_runs_in_flight(tmp_path):
-    algorithms = yaml.safe_load(CI_SPEC.read_text())["algorithms"]
-    entry = {**algorithms["lia_maddpg"], "conf": str(ROOT / algorithms["lia_maddpg"]["conf"]),
-             "budget": 100_000}
-    spec_path = write_spec(tmp_path, seeds=[0], algorithms={"lia_maddpg": entry}, scalability=None,
-                           train={"eval_freq": 100_000, "eval_episodes": 1, "save_freq": 100_000})
-    runs_dir = tmp_path / "runs"
-    folder = runs_dir / "lia_maddpg" / "N6-M2" / "seed0"
-    sweep = subprocess.Popen([sys.executable, "-m", "sb3_swarm", "sweep", "--spec", str(spec_path),
-                              "--runs-dir", str(runs_dir), "--workers", "1"],
-                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    sweep, _, _, folder = _start_one_run_sweep(tmp_path, 100_000, 100_000)  # no periodic checkpoint
     try:
         log = folder / "train.log"
         _wait_for(lambda: log.is_file() and "total_timesteps" in log.read_text(), 120, "training")
