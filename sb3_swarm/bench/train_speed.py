@@ -12,19 +12,34 @@ from sb3_swarm.lia_maddpg import LIA_MADDPG
 from sb3_swarm.maac import MAAC
 
 
-def measure_update(n_robots: int, critic_input: str, n_tasks: int = 10, batch_size: int = 32,
-                   repeats: int = 5) -> dict:
-    """Median seconds per gradient step and per env step (with one gradient step)."""
-    env = make_swarm_vec_env(n_robots=n_robots, n_tasks=n_tasks, seed=0)
-    model = LIA_MADDPG("MlpPolicy", env, critic_input=critic_input, batch_size=batch_size,
-                       learning_starts=n_robots * 40, buffer_size=n_robots * 2000, seed=0)
+def warmed_up_model(cls: type, n_robots: int, n_tasks: int, batch_size: int, action_type: str,
+                    **kwargs) -> object:
+    """A ``cls`` model on a fresh swarm VecEnv whose buffer holds 40 swarm steps of warm-up."""
+    env = make_swarm_vec_env(n_robots=n_robots, n_tasks=n_tasks, seed=0, action_type=action_type)
+    model = cls("MlpPolicy", env, batch_size=batch_size, learning_starts=n_robots * 40,
+                buffer_size=n_robots * 2000, seed=0, **kwargs)
     model.learn(n_robots * 40)
     model.train(1, batch_size)
-    grad = []
+    return model
+
+
+def median_grad_step(model, batch_size: int, repeats: int) -> float:
+    """Median seconds of one gradient step of a warmed-up model."""
+    times = []
     for _ in range(repeats):
         start = time.perf_counter()
         model.train(1, batch_size)
-        grad.append(time.perf_counter() - start)
+        times.append(time.perf_counter() - start)
+    return float(np.median(times))
+
+
+def measure_update(n_robots: int, critic_input: str, n_tasks: int = 10, batch_size: int = 32,
+                   repeats: int = 5) -> dict:
+    """Median seconds per gradient step and per env step (with one gradient step)."""
+    model = warmed_up_model(LIA_MADDPG, n_robots, n_tasks, batch_size, "continuous",
+                            critic_input=critic_input)
+    env = model.get_env()
+    grad_step = median_grad_step(model, batch_size, repeats)
     start = time.perf_counter()
     model.learn(n_robots * repeats, reset_num_timesteps=False)
     env_step = (time.perf_counter() - start) / repeats
@@ -32,7 +47,7 @@ def measure_update(n_robots: int, critic_input: str, n_tasks: int = 10, batch_si
     stored = buffer.pos * buffer.n_envs
     raw = env.observation_space.shape[0] * 4
     return {"n_robots": n_robots, "critic_input": critic_input,
-            "grad_step_s": float(np.median(grad)), "env_step_s": env_step,
+            "grad_step_s": grad_step, "env_step_s": env_step,
             "buffer_bytes_per_transition": buffer.nbytes() / (buffer.buffer_size * buffer.n_envs),
             "raw_obs_bytes": raw, "stored_transitions": stored}
 
@@ -59,17 +74,8 @@ def measure_qmix_update(n_robots: int, algo: str, n_tasks: int = 10, batch_size:
     """Median seconds per gradient step of QMIX or LINDA_QMIX (``algo``) at ``n_robots``."""
     from sb3_swarm.algorithms import PROJECT_ALGORITHMS
 
-    env = make_swarm_vec_env(n_robots=n_robots, n_tasks=n_tasks, seed=0, action_type="discrete")
-    model = PROJECT_ALGORITHMS[algo]("MlpPolicy", env, batch_size=batch_size,
-                                     learning_starts=n_robots * 40, buffer_size=n_robots * 2000, seed=0)
-    model.learn(n_robots * 40)
-    model.train(1, batch_size)
-    grad = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        model.train(1, batch_size)
-        grad.append(time.perf_counter() - start)
-    return {"algo": algo, "n_robots": n_robots, "grad_step_s": float(np.median(grad))}
+    model = warmed_up_model(PROJECT_ALGORITHMS[algo], n_robots, n_tasks, batch_size, "discrete")
+    return {"algo": algo, "n_robots": n_robots, "grad_step_s": median_grad_step(model, batch_size, repeats)}
 
 
 def run_qmix_benchmark(sizes=(30, 90, 300), algos=("qmix", "linda_qmix"), batch_size: int = 32,
@@ -97,17 +103,9 @@ def run_maac_benchmark(sizes=(30, 90, 300), n_tasks: int = 10, batch_size: int =
     rows = []
     for attention in ("lia", "dense"):
         for n in sizes:
-            env = make_swarm_vec_env(n_robots=n, n_tasks=n_tasks, seed=0, action_type="discrete")
-            model = MAAC("MlpPolicy", env, attention=attention, batch_size=batch_size,
-                         learning_starts=n * 40, buffer_size=n * 2000, seed=0)
-            model.learn(n * 40)
-            model.train(1, batch_size)
-            times = []
-            for _ in range(repeats):
-                start = time.perf_counter()
-                model.train(1, batch_size)
-                times.append(time.perf_counter() - start)
-            rows.append({"algo": model.algo_name, "n_robots": n, "grad_step_s": float(np.median(times))})
+            model = warmed_up_model(MAAC, n, n_tasks, batch_size, "discrete", attention=attention)
+            rows.append({"algo": model.algo_name, "n_robots": n,
+                         "grad_step_s": median_grad_step(model, batch_size, repeats)})
     for row in rows:
         base = next(r for r in rows if r["algo"] == row["algo"])
         row["growth_vs_smallest"] = row["grad_step_s"] / base["grad_step_s"]

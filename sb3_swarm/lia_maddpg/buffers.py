@@ -8,6 +8,9 @@ import numpy as np
 import torch as th
 from gymnasium import spaces
 from stable_baselines3.common.buffers import BaseBuffer
+from stable_baselines3.common.save_util import load_from_pkl
+
+from sb3_swarm.common.metadata import ModelMismatchError
 
 
 class JointSamples(NamedTuple):
@@ -156,3 +159,29 @@ class JointReplayBuffer(BaseBuffer):
         priority = np.abs(td_errors) + 1e-6
         self.priorities.reshape(-1)[indices] = priority
         self._max_priority = max(self._max_priority, float(priority.max()))
+
+
+class JointReplayMixin:
+    """For algorithms on a :class:`JointReplayBuffer` (put before the SB3 base class):
+    ``load_replay_buffer`` for the joint buffer, which SB3's own refuses (not a ``ReplayBuffer``)."""
+
+    def load_replay_buffer(self, path, truncate_last_traj: bool = True) -> None:
+        """Load a joint replay buffer saved by ``save_replay_buffer``.
+
+        The episodes in progress stay as stored: the joint buffer bootstraps only from
+        entries whose successor was written, so a cut trajectory needs no truncation.
+        """
+        buffer = load_from_pkl(path, self.verbose)
+        if not isinstance(buffer, JointReplayBuffer):
+            raise ValueError(f"{path} does not hold a JointReplayBuffer")
+        if buffer.n_envs != self.n_envs or buffer.n_robots != self.n_robots:
+            raise ModelMismatchError(
+                f"replay buffer of {buffer.n_copies} x {buffer.n_robots} robots does not fit "
+                f"this model's {self.n_envs // self.n_robots} x {self.n_robots}")
+        buffer.device = self.device
+        self.replay_buffer = buffer
+
+
+def uniform_valid_tasks(valid: np.ndarray) -> np.ndarray:
+    """(n,) a uniformly drawn valid task per robot from an (n, T) validity mask (warm-up actions)."""
+    return np.where(valid, np.random.random(valid.shape), -1.0).argmax(-1)

@@ -10,7 +10,6 @@ import torch as th
 from gymnasium import spaces
 from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 from stable_baselines3.common.policies import BasePolicy
-from stable_baselines3.common.save_util import load_from_pkl
 from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedule
 from stable_baselines3.common.utils import polyak_update
 from torch.nn import functional as F
@@ -20,7 +19,7 @@ from sb3_swarm.common.metadata import (
     ModelMismatchError,
 )
 from sb3_swarm.envs.config import SwarmConfig
-from sb3_swarm.lia_maddpg.buffers import JointReplayBuffer, JointSamples
+from sb3_swarm.lia_maddpg.buffers import JointReplayBuffer, JointReplayMixin, JointSamples
 from sb3_swarm.lia_maddpg.policies import CRITIC_INPUTS, LIACritic, LIAPolicy, SwarmActor
 
 SelfLIA_MADDPG = TypeVar("SelfLIA_MADDPG", bound="LIA_MADDPG")
@@ -40,7 +39,7 @@ def swarm_config_of(env) -> SwarmConfig:
     return config
 
 
-class LIA_MADDPG(SwarmLoadMixin, OffPolicyAlgorithm):
+class LIA_MADDPG(SwarmLoadMixin, JointReplayMixin, OffPolicyAlgorithm):
     """LIA_MADDPG (paper section 3): a shared deterministic actor over task scores and a
     shared critic G(o_i, a_i, phi_i(o), phi_i(a)) on the locally related robots.
 
@@ -311,22 +310,6 @@ class LIA_MADDPG(SwarmLoadMixin, OffPolicyAlgorithm):
                              reset_num_timesteps=reset_num_timesteps, progress_bar=progress_bar)
 
     # ------------------------------------------------------------------ save / load
-    def load_replay_buffer(self, path, truncate_last_traj: bool = True) -> None:
-        """Load a joint replay buffer saved by :meth:`save_replay_buffer`.
-
-        The episodes in progress stay as stored: the joint buffer bootstraps only from
-        entries whose successor was written, so a cut trajectory needs no truncation.
-        """
-        buffer = load_from_pkl(path, self.verbose)
-        if not isinstance(buffer, JointReplayBuffer):
-            raise ValueError(f"{path} does not hold a JointReplayBuffer")
-        if buffer.n_envs != self.n_envs or buffer.n_robots != self.n_robots:
-            raise ModelMismatchError(
-                f"replay buffer of {buffer.n_copies} x {buffer.n_robots} robots does not fit "
-                f"this model's {self.n_envs // self.n_robots} x {self.n_robots}")
-        buffer.device = self.device
-        self.replay_buffer = buffer
-
     def _excluded_save_params(self) -> list[str]:
         return [*super()._excluded_save_params(), "actor", "critic", "actor_target",
                 "critic_target", "view", "_episode_noise"]

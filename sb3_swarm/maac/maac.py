@@ -22,8 +22,12 @@ from stable_baselines3.common.utils import polyak_update
 
 from sb3_swarm.common.loading import SwarmLoadMixin
 from sb3_swarm.envs.config import SwarmConfig
-from sb3_swarm.lia_maddpg import LIA_MADDPG
-from sb3_swarm.lia_maddpg.buffers import JointReplayBuffer, JointSamples
+from sb3_swarm.lia_maddpg.buffers import (
+    JointReplayBuffer,
+    JointReplayMixin,
+    JointSamples,
+    uniform_valid_tasks,
+)
 from sb3_swarm.lia_maddpg.policies import SwarmActor
 from sb3_swarm.maac.policies import ATTENTIONS, AttentionCritic, MAACPolicy
 from sb3_swarm.mappo.mappo import discrete_swarm_config_of
@@ -31,7 +35,7 @@ from sb3_swarm.mappo.mappo import discrete_swarm_config_of
 SelfMAAC = TypeVar("SelfMAAC", bound="MAAC")
 
 
-class MAAC(SwarmLoadMixin, OffPolicyAlgorithm):
+class MAAC(SwarmLoadMixin, JointReplayMixin, OffPolicyAlgorithm):
     """MAAC: a shared soft actor and a shared multi-head attention critic over the other robots.
 
     Units as in SB3: ``total_timesteps``, ``learning_starts`` and ``buffer_size`` count robot
@@ -143,7 +147,7 @@ class MAAC(SwarmLoadMixin, OffPolicyAlgorithm):
         """A uniform valid task per robot during warm-up, then a draw from the actor."""
         if self.num_timesteps < learning_starts:
             valid = self.view.valid_tasks(th.as_tensor(self._last_obs)).numpy()
-            actions = (np.random.random(valid.shape) * valid).argmax(-1)
+            actions = uniform_valid_tasks(valid)
         else:
             actions, _ = self.predict(self._last_obs, deterministic=False)
         return actions, actions
@@ -219,8 +223,6 @@ class MAAC(SwarmLoadMixin, OffPolicyAlgorithm):
                              reset_num_timesteps=reset_num_timesteps, progress_bar=progress_bar)
 
     # ------------------------------------------------------------------ save / load
-    load_replay_buffer = LIA_MADDPG.load_replay_buffer  # the joint buffer's loader
-
     def _excluded_save_params(self) -> list[str]:
         return [*super()._excluded_save_params(), "actor", "critic", "actor_target",
                 "critic_target", "view"]

@@ -16,15 +16,19 @@ from stable_baselines3.common.vec_env import unwrap_vec_normalize
 
 from sb3_swarm.common.loading import SwarmLoadMixin
 from sb3_swarm.envs.config import SwarmConfig
-from sb3_swarm.lia_maddpg import LIA_MADDPG
-from sb3_swarm.lia_maddpg.buffers import JointReplayBuffer, JointSamples
+from sb3_swarm.lia_maddpg.buffers import (
+    JointReplayBuffer,
+    JointReplayMixin,
+    JointSamples,
+    uniform_valid_tasks,
+)
 from sb3_swarm.mappo.mappo import discrete_swarm_config_of
 from sb3_swarm.qmix.policies import QMIXPolicy, masked_q
 
 SelfQMIX = TypeVar("SelfQMIX", bound="QMIX")
 
 
-class QMIX(SwarmLoadMixin, OffPolicyAlgorithm):
+class QMIX(SwarmLoadMixin, JointReplayMixin, OffPolicyAlgorithm):
     """QMIX: a shared agent Q network, a monotonic mixer of the free robots' Q-values into
     Q_tot (:class:`~sb3_swarm.qmix.policies.MonotonicMixer`, any N), double-Q targets.
 
@@ -137,7 +141,7 @@ class QMIX(SwarmLoadMixin, OffPolicyAlgorithm):
                        n_envs: int = 1) -> tuple[np.ndarray, np.ndarray]:
         """A uniform valid task per robot during warm-up, then epsilon-greedy per robot."""
         valid = self.view.valid_tasks(th.as_tensor(self._last_obs)).cpu().numpy()
-        uniform = np.where(valid, np.random.random(valid.shape), -1.0).argmax(-1)
+        uniform = uniform_valid_tasks(valid)
         if self.num_timesteps < learning_starts:
             return uniform, uniform
         explore = np.random.random(n_envs) < self.exploration_rate
@@ -212,9 +216,6 @@ class QMIX(SwarmLoadMixin, OffPolicyAlgorithm):
                              reset_num_timesteps=reset_num_timesteps, progress_bar=progress_bar)
 
     # ------------------------------------------------------------------ save / load
-    #: The joint replay buffer loads as LIA_MADDPG's does (same buffer, same checks).
-    load_replay_buffer = LIA_MADDPG.load_replay_buffer
-
     def _excluded_save_params(self) -> list[str]:
         return [*super()._excluded_save_params(), "view"]
 
