@@ -112,7 +112,8 @@ def cmd_report(args: argparse.Namespace) -> None:
 
     if args.reps < 1:
         raise CommandError(f"--reps must be >= 1, got {args.reps}")
-    for number, table in write_report(args.runs_dir, args.out, reps=args.reps).items():
+    for number, table in write_report(args.runs_dir, args.out, reps=args.reps,
+                                        copy_data=args.copy_data).items():
         print(table if isinstance(table, str) else f"Table {number}: {len(table.rows)} rows")
     print(f"wrote {args.out}/report.md, tables.tex, plots/")
 
@@ -167,6 +168,9 @@ def build_parser() -> argparse.ArgumentParser:
     report.add_argument("runs_dir", help="a sweep's runs dir")
     report.add_argument("--out", default="report", help="output folder")
     report.add_argument("--reps", type=int, default=2000, help="bootstrap resamples per CI")
+    report.add_argument("--copy-data", action="store_true",
+                        help="copy the runs' results (not the models) into OUT/sweep_data and "
+                             "report from the copy, so the report ships with its data")
     report.set_defaults(func=cmd_report)
 
     bench = sub.add_parser("benchmark", help="speed benchmarks (see benchmarks/RESULTS.md)")

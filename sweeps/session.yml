@@ -1,6 +1,9 @@
-# What fits one 2-core working session, decided before it ran: the 11 algorithms of
-# zoo_configs/ at N30-M5 and N60-M10, one training seed, 100 held-out scenarios; LIA_MADDPG and
-# LIA_MAPPO trained at N60-M10 also run at N30-M5, N100-M8 and N300-M10 (Table III).
+# What fits the 2-core working sessions, decided before it ran: the 11 algorithms of
+# zoo_configs/ at N30-M5 and N60-M10, three training seeds, 100 held-out scenarios; LIA_MADDPG
+# and LIA_MAPPO trained at N60-M10 also run at N30-M5, N100-M8 and N300-M10 (Table III).
+# Ran over two sessions: seed 0 of every algorithm and seeds 1-2 of MAPPO / LIA_MAPPO in the
+# first, seeds 1-2 of the other nine in the second (finished runs are skipped, so the same
+# command continues the grid).
 # Budgets: the yamls' n_timesteps, except LIA_MADDPG / MADDPG at N60-M10: 180k instead of 420k
 # (validation NATU of the three expected-Q seeds plateaued at 150k-180k: policies/lia_maddpg-N60-M10.md).
 # Wall-clock cap per run: 1200 s for LIA_MADDPG / MADDPG (about 210 timesteps/s at N60-M10 with
@@ -12,7 +15,7 @@
 #   sb3-swarm sweep --spec sweeps/session.yml --runs-dir runs/session --workers 2
 #   sb3-swarm report runs/session --out benchmarks/paper/session
 name: session
-seeds: [0]
+seeds: [0, 1, 2]
 scales: [N30-M5, N60-M10]
 heuristics: [greedy, greedy_utility, oracle]
 train: {eval_freq: 50000, eval_episodes: 5, save_freq: 100000}

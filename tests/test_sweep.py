@@ -100,11 +100,11 @@ def test_shipped_specs_are_valid(monkeypatch):
     assert len(paper.seeds) == 10 and set(paper.scales) == {"N30-M5", "N60-M10", "N90-M10"}
     scalability = [r for r in paper.runs() if r.scale == "N60-M10"][0]
     assert scalability.eval_scales == ("N60-M10", "N30-M5", "N100-M8", "N300-M10")
-    assert len(session.seeds) == 1 and session.eval["scenarios"] == 100
+    assert session.seeds == (0, 1, 2) and session.eval["scenarios"] == 100
     # the session's scalability entry names the algorithms it applies to
     extra = {r.key: r.eval_scales for r in session.runs() if len(r.eval_scales) > 1}
-    assert extra == {f"{a}/N60-M10/seed0": ("N60-M10", "N30-M5", "N100-M8", "N300-M10")
-                     for a in ("lia_maddpg", "lia_mappo")}
+    assert extra == {f"{a}/N60-M10/seed{k}": ("N60-M10", "N30-M5", "N100-M8", "N300-M10")
+                     for a in ("lia_maddpg", "lia_mappo") for k in range(3)}
     assert {a.name for a in session.algorithms} == {a.name for a in paper.algorithms}
 
 
@@ -236,6 +236,23 @@ def test_report_has_the_four_tables_with_their_runs(ci_runs, tmp_path, capsys):
     assert latex.count(r"\begin{tabular}") == 4 and r"lia\_maddpg" in latex and "% run: " in latex
     for name in ("learning_curves", "performance_profile", "dr_table_I", "dr_table_III"):
         assert (out / "plots" / f"{name}.png").stat().st_size > 1000
+
+
+def test_report_copies_the_data_it_was_made_from(ci_runs, tmp_path):
+    from sb3_swarm.report import write_report
+
+    _, runs_dir = ci_runs
+    out = tmp_path / "report"
+    tables = write_report(runs_dir, out, reps=50, copy_data=True)
+    data = out / "sweep_data"
+    assert (out / "report.md").read_text().startswith(f"# Report of {data}\n")
+    assert (data / "heuristics/N9-M2/scenarios.csv").is_file()
+    assert (data / "maddpg/N6-M2/seed1/done.json").is_file()
+    assert list(data.rglob("evaluations.npz")) and not list(data.rglob("*.zip"))
+    again = write_report(data, tmp_path / "again", reps=50)  # the copy alone remakes the report
+    assert {k: t.rows for k, t in again.items()} == {k: t.rows for k, t in tables.items()}
+    with pytest.raises(ValueError, match="inside the runs dir"):
+        write_report(data, data / "report", copy_data=True)
 
 
 def test_report_skips_tables_without_their_methods(ci_runs, tmp_path):

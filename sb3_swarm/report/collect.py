@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import csv
 import json
+import os
+import shutil
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -110,3 +112,35 @@ def load_runs(root: str | Path) -> RunsDir:
                 raise ValueError(f"{evaluation.folder} and {baseline.folder} were evaluated on "
                                  f"different scenarios: re-run the sweep with one eval setting")
     return result
+
+
+def copy_inputs(root: str | Path, dest: str | Path) -> Path:
+    """Copy what :func:`load_runs` reads from ``root`` (not the models) into ``dest``.
+
+    The finished runs' ``done.json``, evaluation CSVs and validation curves and the heuristics'
+    evaluations, so that a report can ship with the data it was made from. ``dest`` is
+    replaced as a whole: built beside it, then swapped in.
+    """
+    runs = load_runs(root)
+    dest = Path(dest).resolve()
+    if dest == runs.root or runs.root in dest.parents:
+        raise ValueError(f"{dest} is inside the runs dir {runs.root}: copy the data elsewhere")
+    folders = [Path(e.folder) for e in runs.heuristics.values()]
+    files = [Path(run.folder) / DONE for run in runs.runs]
+    files += [Path(run.folder) / run.done["zoo_run"] / EVALUATIONS_FILE
+              for run in runs.runs if run.curve is not None]
+    folders += [Path(e.folder) for run in runs.runs for e in run.evals.values()]
+    building = dest.with_name(f".{dest.name}.{os.getpid()}.tmp")
+    shutil.rmtree(building, ignore_errors=True)
+    building.mkdir(parents=True)
+    for folder in folders:
+        shutil.copytree(runs.root / folder, building / folder, dirs_exist_ok=True)
+    for file in files:
+        (building / file).parent.mkdir(parents=True, exist_ok=True)
+        shutil.copyfile(runs.root / file, building / file)
+    old = dest.with_name(f".{dest.name}.{os.getpid()}.old")
+    if dest.exists():
+        os.replace(dest, old)
+    os.replace(building, dest)
+    shutil.rmtree(old, ignore_errors=True)
+    return dest

@@ -1,7 +1,8 @@
 """``sb3-swarm report RUNS_DIR --out DIR``: Tables I-IV (Markdown and LaTeX) and figures.
 
 Writes ``report.md`` (every table, the run folders it used, the figures), ``tables.tex``
-(booktabs tables, the run folders as comments) and ``plots/*.png``, each atomically.
+(booktabs tables, the run folders as comments) and ``plots/*.png``, each atomically; with
+``--copy-data`` also ``sweep_data/``, the runs' results it was made from.
 """
 
 from __future__ import annotations
@@ -11,8 +12,10 @@ from pathlib import Path
 
 from sb3_swarm.evaluation.report import atomic_write_text
 from sb3_swarm.report import plots
-from sb3_swarm.report.collect import RunsDir, load_runs
+from sb3_swarm.report.collect import RunsDir, copy_inputs, load_runs
 from sb3_swarm.report.tables import TABLES, Stat, Table
+
+DATA_DIR = "sweep_data"  # the copied runs' results in a report's folder (``copy_data``)
 
 
 def _headers(table: Table) -> list[str]:
@@ -65,10 +68,14 @@ def to_latex(table: Table) -> str:
     return "\n".join(lines)
 
 
-def write_report(runs_dir: str | Path, out: str | Path, reps: int = 2000) -> dict[str, Table | str]:
+def write_report(runs_dir: str | Path, out: str | Path, reps: int = 2000,
+                 copy_data: bool = False) -> dict[str, Table | str]:
     """Write the report of ``runs_dir`` into ``out``; return each table, or why it was skipped.
 
-    ``reps`` is the number of bootstrap resamples of every confidence interval.
+    ``reps`` is the number of bootstrap resamples of every confidence interval. With
+    ``copy_data`` the runs' results (:func:`~sb3_swarm.report.collect.copy_inputs`) are first
+    copied into ``out/sweep_data`` and the report is made from that copy, so that it ships with
+    what it was made from.
     """
     try:
         import rliable  # noqa: F401
@@ -76,12 +83,15 @@ def write_report(runs_dir: str | Path, out: str | Path, reps: int = 2000) -> dic
         raise ValueError("sb3-swarm report needs rliable: pip install 'sb3-swarm[report]'") from None
     with warnings.catch_warnings():  # arch's bootstrap warns about rliable's random_state
         warnings.simplefilter("ignore", FutureWarning)
-        return _write_report(load_runs(runs_dir), Path(out), reps)
+        if copy_data:
+            copy_inputs(runs_dir, Path(out) / DATA_DIR)
+            runs_dir = Path(out) / DATA_DIR
+        return _write_report(load_runs(runs_dir), str(runs_dir), Path(out), reps)
 
 
-def _write_report(runs: RunsDir, out: Path, reps: int) -> dict[str, Table | str]:
+def _write_report(runs: RunsDir, name: str, out: Path, reps: int) -> dict[str, Table | str]:
     results: dict[str, Table | str] = {}
-    markdown = [f"# Report of {runs.root}", "",
+    markdown = [f"# Report of {name}", "",
                 "Over training seeds: mean ± std, and the IQM with its 95 % stratified-bootstrap "
                 f"confidence interval (rliable, {reps} resamples). NATU and NATC of a run are its "
                 "means over the held-out scenarios; heuristics have one evaluation.", ""]
