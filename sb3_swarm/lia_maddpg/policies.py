@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from abc import abstractmethod
 from typing import Any
 
 import torch as th
@@ -253,7 +254,69 @@ class LIACritic(nn.Module):
         return self.q_net(th.cat(parts, dim=-1))[..., 0]
 
 
-class LIAPolicy(BasePolicy):
+class TargetActorCriticPolicy(BasePolicy):
+    """Actor, critic, their frozen targets and an optimiser each: the frame of the off-policy
+    actor-critic policies (:class:`LIAPolicy`, ``MAACPolicy``).
+
+    A subclass stores its own fields, calls :meth:`_build` and defines ``_make_actor`` and
+    ``_make_critic``; the fields here are those every such policy saves.
+    """
+
+    def __init__(self, observation_space: spaces.Box, action_space: spaces.Space,
+                 max_tasks: int, obs_alpha: int, actor_learning_rate: float, hidden: int,
+                 n_hidden: int, actor_hidden: int | None, normalization: str, lia_alpha: int,
+                 lia_beta: float, min_distance: float,
+                 optimizer_class: type[th.optim.Optimizer] = th.optim.Adam,
+                 optimizer_kwargs: dict[str, Any] | None = None, squash_output: bool = False) -> None:
+        super().__init__(observation_space, action_space, optimizer_class=optimizer_class,
+                         optimizer_kwargs=optimizer_kwargs, squash_output=squash_output)
+        self.max_tasks, self.obs_alpha = max_tasks, obs_alpha
+        self.actor_learning_rate = actor_learning_rate
+        self.hidden, self.n_hidden, self.normalization = hidden, n_hidden, normalization
+        self.actor_hidden = actor_hidden
+        self.lia_alpha, self.lia_beta, self.min_distance = lia_alpha, lia_beta, min_distance
+        self.view = ObservationView(max_tasks, obs_alpha)
+
+    @abstractmethod
+    def _make_actor(self, obs_dim: int) -> nn.Module:
+        """A new actor for ``obs_dim``-wide observations."""
+
+    @abstractmethod
+    def _make_critic(self, obs_dim: int) -> nn.Module:
+        """A new critic for ``obs_dim``-wide observations."""
+
+    def _build(self, lr_schedule: Schedule) -> None:
+        """Actor and critic, their targets (copies, in eval mode) and their optimisers."""
+        obs_dim = self.observation_space.shape[0]
+        self.actor, self.actor_target = self._make_actor(obs_dim), self._make_actor(obs_dim)
+        self.actor_target.load_state_dict(self.actor.state_dict())
+        self.critic, self.critic_target = self._make_critic(obs_dim), self._make_critic(obs_dim)
+        self.critic_target.load_state_dict(self.critic.state_dict())
+        self.actor_target.train(False)
+        self.critic_target.train(False)
+        self.actor.optimizer = self.optimizer_class(self.actor.parameters(), lr=self.actor_learning_rate,
+                                                    **self.optimizer_kwargs)
+        self.critic.optimizer = self.optimizer_class(self.critic.parameters(), lr=lr_schedule(1),
+                                                     **self.optimizer_kwargs)
+
+    def _get_constructor_parameters(self) -> dict[str, Any]:
+        data = super()._get_constructor_parameters()
+        data.update(max_tasks=self.max_tasks, obs_alpha=self.obs_alpha,
+                    actor_learning_rate=self.actor_learning_rate, hidden=self.hidden,
+                    n_hidden=self.n_hidden, actor_hidden=self.actor_hidden,
+                    normalization=self.normalization, lia_alpha=self.lia_alpha,
+                    lia_beta=self.lia_beta, min_distance=self.min_distance,
+                    lr_schedule=self._dummy_schedule, optimizer_class=self.optimizer_class,
+                    optimizer_kwargs=self.optimizer_kwargs)
+        return data
+
+    def set_training_mode(self, mode: bool) -> None:
+        self.actor.train(mode)
+        self.critic.train(mode)
+        self.training = mode
+
+
+class LIAPolicy(TargetActorCriticPolicy):
     """Actor, critic and their targets for LIA_MADDPG.
 
     Parameters
@@ -291,29 +354,12 @@ class LIAPolicy(BasePolicy):
                  lia_beta: float = -1.0, min_distance: float = 1e-3, n_robots: int | None = None,
                  optimizer_class: type[th.optim.Optimizer] = th.optim.Adam,
                  optimizer_kwargs: dict[str, Any] | None = None) -> None:
-        super().__init__(observation_space, action_space, optimizer_class=optimizer_class,
-                         optimizer_kwargs=optimizer_kwargs, squash_output=True)
-        self.max_tasks, self.obs_alpha = max_tasks, obs_alpha
-        self.actor_learning_rate = actor_learning_rate
-        self.hidden, self.n_hidden, self.normalization = hidden, n_hidden, normalization
-        self.actor_hidden = actor_hidden
+        super().__init__(observation_space, action_space, max_tasks, obs_alpha, actor_learning_rate,
+                         hidden, n_hidden, actor_hidden, normalization, lia_alpha, lia_beta,
+                         min_distance, optimizer_class, optimizer_kwargs, squash_output=True)
         self.actor_arch, self.critic_input, self.critic_obs = actor_arch, critic_input, critic_obs
-        self.lia_alpha, self.lia_beta, self.min_distance = lia_alpha, lia_beta, min_distance
         self.n_robots = n_robots if critic_input == "joint" else None
-        self.view = ObservationView(max_tasks, obs_alpha)
-        obs_dim = observation_space.shape[0]
-        self.actor = self._make_actor(obs_dim)
-        self.actor_target = self._make_actor(obs_dim)
-        self.actor_target.load_state_dict(self.actor.state_dict())
-        self.critic = self._make_critic(obs_dim)
-        self.critic_target = self._make_critic(obs_dim)
-        self.critic_target.load_state_dict(self.critic.state_dict())
-        self.actor_target.train(False)
-        self.critic_target.train(False)
-        self.actor.optimizer = optimizer_class(self.actor.parameters(), lr=actor_learning_rate,
-                                               **self.optimizer_kwargs)
-        self.critic.optimizer = optimizer_class(self.critic.parameters(), lr=lr_schedule(1),
-                                                **self.optimizer_kwargs)
+        self._build(lr_schedule)
 
     def _make_actor(self, obs_dim: int) -> SwarmActor:
         width = self.actor_hidden or (64 if self.actor_arch == "per_task" else self.hidden)
@@ -327,24 +373,12 @@ class LIAPolicy(BasePolicy):
 
     def _get_constructor_parameters(self) -> dict[str, Any]:
         data = super()._get_constructor_parameters()
-        data.update(max_tasks=self.max_tasks, obs_alpha=self.obs_alpha,
-                    actor_learning_rate=self.actor_learning_rate, hidden=self.hidden,
-                    n_hidden=self.n_hidden, actor_hidden=self.actor_hidden, normalization=self.normalization,
-                    actor_arch=self.actor_arch, critic_input=self.critic_input,
-                    critic_obs=self.critic_obs,
-                    lia_alpha=self.lia_alpha, lia_beta=self.lia_beta,
-                    min_distance=self.min_distance, n_robots=self.n_robots,
-                    lr_schedule=self._dummy_schedule, optimizer_class=self.optimizer_class,
-                    optimizer_kwargs=self.optimizer_kwargs)
+        data.update(actor_arch=self.actor_arch, critic_input=self.critic_input,
+                    critic_obs=self.critic_obs, n_robots=self.n_robots)
         return data
 
     def _predict(self, observation: th.Tensor, deterministic: bool = False) -> th.Tensor:
         return self.actor(observation)
-
-    def set_training_mode(self, mode: bool) -> None:
-        self.actor.train(mode)
-        self.critic.train(mode)
-        self.training = mode
 
 
 MlpPolicy = LIAPolicy

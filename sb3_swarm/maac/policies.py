@@ -23,12 +23,17 @@ from typing import Any
 
 import torch as th
 from gymnasium import spaces
-from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.type_aliases import Schedule
 from torch import nn
 
 from sb3_swarm.lia import nearest_robots, pairwise_distances, related_set
-from sb3_swarm.lia_maddpg.policies import PER_TASK_INPUT, ObservationView, ResidualMLP, SwarmActor
+from sb3_swarm.lia_maddpg.policies import (
+    PER_TASK_INPUT,
+    ObservationView,
+    ResidualMLP,
+    SwarmActor,
+    TargetActorCriticPolicy,
+)
 from sb3_swarm.mappo.policies import MASKED_LOGIT
 
 ATTENTIONS = ("dense", "lia")
@@ -214,7 +219,7 @@ class AttentionCritic(nn.Module):
         return self.q_head(per_task)[..., 0]
 
 
-class MAACPolicy(BasePolicy):
+class MAACPolicy(TargetActorCriticPolicy):
     """Stochastic actor, attention critic and their targets for MAAC and LIA_MAAC.
 
     The actor is LIA_MADDPG's per-task scorer read as softmax logits (padded task slots get
@@ -250,25 +255,11 @@ class MAACPolicy(BasePolicy):
                  min_distance: float = 1e-3,
                  optimizer_class: type[th.optim.Optimizer] = th.optim.Adam,
                  optimizer_kwargs: dict[str, Any] | None = None) -> None:
-        super().__init__(observation_space, action_space, optimizer_class=optimizer_class,
-                         optimizer_kwargs=optimizer_kwargs)
-        self.max_tasks, self.obs_alpha = max_tasks, obs_alpha
-        self.actor_learning_rate = actor_learning_rate
-        self.hidden, self.n_hidden, self.actor_hidden = hidden, n_hidden, actor_hidden
-        self.normalization, self.attention, self.attention_heads = normalization, attention, attention_heads
-        self.lia_alpha, self.lia_beta, self.min_distance = lia_alpha, lia_beta, min_distance
-        self.view = ObservationView(max_tasks, obs_alpha)
-        obs_dim = observation_space.shape[0]
-        self.actor, self.actor_target = self._make_actor(obs_dim), self._make_actor(obs_dim)
-        self.actor_target.load_state_dict(self.actor.state_dict())
-        self.critic, self.critic_target = self._make_critic(obs_dim), self._make_critic(obs_dim)
-        self.critic_target.load_state_dict(self.critic.state_dict())
-        self.actor_target.train(False)
-        self.critic_target.train(False)
-        self.actor.optimizer = optimizer_class(self.actor.parameters(), lr=actor_learning_rate,
-                                               **self.optimizer_kwargs)
-        self.critic.optimizer = optimizer_class(self.critic.parameters(), lr=lr_schedule(1),
-                                                **self.optimizer_kwargs)
+        super().__init__(observation_space, action_space, max_tasks, obs_alpha, actor_learning_rate,
+                         hidden, n_hidden, actor_hidden, normalization, lia_alpha, lia_beta,
+                         min_distance, optimizer_class, optimizer_kwargs)
+        self.attention, self.attention_heads = attention, attention_heads
+        self._build(lr_schedule)
 
     def _make_actor(self, obs_dim: int) -> SwarmActor:
         return SwarmActor(self.view, obs_dim, self.actor_hidden, self.n_hidden, self.normalization,
@@ -281,14 +272,7 @@ class MAACPolicy(BasePolicy):
 
     def _get_constructor_parameters(self) -> dict[str, Any]:
         data = super()._get_constructor_parameters()
-        data.update(max_tasks=self.max_tasks, obs_alpha=self.obs_alpha,
-                    actor_learning_rate=self.actor_learning_rate, hidden=self.hidden,
-                    n_hidden=self.n_hidden, actor_hidden=self.actor_hidden,
-                    normalization=self.normalization, attention=self.attention,
-                    attention_heads=self.attention_heads, lia_alpha=self.lia_alpha,
-                    lia_beta=self.lia_beta, min_distance=self.min_distance,
-                    lr_schedule=self._dummy_schedule, optimizer_class=self.optimizer_class,
-                    optimizer_kwargs=self.optimizer_kwargs)
+        data.update(attention=self.attention, attention_heads=self.attention_heads)
         return data
 
     @staticmethod
@@ -305,11 +289,6 @@ class MAACPolicy(BasePolicy):
     def _predict(self, observation: th.Tensor, deterministic: bool = False) -> th.Tensor:
         log_probs = self.log_probs(self.actor, observation)
         return log_probs.argmax(-1) if deterministic else self.sample(log_probs)
-
-    def set_training_mode(self, mode: bool) -> None:
-        self.actor.train(mode)
-        self.critic.train(mode)
-        self.training = mode
 
 
 MlpPolicy = MAACPolicy
