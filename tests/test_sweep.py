@@ -15,6 +15,7 @@ import yaml
 pytest.importorskip("ray")
 
 from sb3_swarm.cli import main as cli_main  # noqa: E402
+from sb3_swarm.report.tables import LIA_PAIRS  # noqa: E402
 from sb3_swarm.sweep import SpecError, load_spec, read_done, run_sweep  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -106,6 +107,9 @@ def test_shipped_specs_are_valid(monkeypatch):
     assert extra == {f"{a}/N60-M10/seed{k}": ("N60-M10", "N30-M5", "N100-M8", "N300-M10")
                      for a in ("lia_maddpg", "lia_mappo") for k in range(3)}
     assert {a.name for a in session.algorithms} == {a.name for a in paper.algorithms}
+    n90 = load_spec("sweeps/session_n90.yml")  # the paper's third scale for the LIA pairs
+    assert n90.scales == ("N90-M10",) and n90.eval == session.eval and n90.train == session.train
+    assert {a.name for a in n90.algorithms} == {name for pair in LIA_PAIRS for name in pair}
 
 
 def test_sweep_writes_one_folder_per_run(ci_runs):
