@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 
 from sb3_swarm.report.collect import RunsDir
-from sb3_swarm.report.tables import Stat, Table
+from sb3_swarm.report.tables import BASELINES, Stat, Table
 from sb3_swarm.zoo.checkpoint import atomic_save
 
 
@@ -29,6 +29,15 @@ def _figure(n_panels: int):
     return fig, axes[0]
 
 
+def method_colors(runs: RunsDir) -> dict[str, tuple]:
+    """One colour per method, the same in every figure: tab20's ten hues, then their light tints."""
+    import matplotlib
+
+    cmap = matplotlib.colormaps["tab20"]
+    order = [*range(0, 20, 2), *range(1, 20, 2)]
+    return {name: cmap(order[k % 20]) for k, name in enumerate([*runs.algorithms(), *BASELINES])}
+
+
 def learning_curves(runs: RunsDir, path: Path, reps: int) -> Path | None:
     """Validation NATU against timesteps per training scale: IQM over seeds, 95 % CI band
     (rliable), greedy's validation NATU dotted."""
@@ -39,6 +48,7 @@ def learning_curves(runs: RunsDir, path: Path, reps: int) -> Path | None:
               if any(r.curve is not None and len(r.curve["timesteps"]) for r in runs.runs if r.scale == s)]
     if not scales:
         return None
+    colors = method_colors(runs)
     fig, axes = _figure(len(scales))
     for ax, scale in zip(axes, scales):
         for algo in runs.algorithms():
@@ -50,8 +60,8 @@ def learning_curves(runs: RunsDir, path: Path, reps: int) -> Path | None:
             steps = curves[0]["timesteps"][:length]
             point, interval = library.get_interval_estimates(
                 {algo: np.stack([c["natu"][:length] for c in curves])}, per_point, reps=reps)
-            (line,) = ax.plot(steps, point[algo], label=f"{algo} ({len(curves)} seeds)")
-            ax.fill_between(steps, interval[algo][0], interval[algo][1], color=line.get_color(), alpha=0.2)
+            ax.plot(steps, point[algo], label=f"{algo} ({len(curves)} seeds)", color=colors[algo])
+            ax.fill_between(steps, interval[algo][0], interval[algo][1], color=colors[algo], alpha=0.2)
             ax.plot(steps, curves[0]["natu_greedy"][:length], ls=":", color="grey")
         ax.set(title=f"{scale} (dotted: greedy)", xlabel="timesteps",
                ylabel="validation NATU (IQM, 95 % CI)")
@@ -59,8 +69,10 @@ def learning_curves(runs: RunsDir, path: Path, reps: int) -> Path | None:
     return _save(fig, path)
 
 
-def dr_bars(table: Table, path: Path, scale_column: int, dr_column: int, title: str) -> Path:
-    """Grouped bars of a table's DR column per scale, with 95 % CI whiskers of the IQM."""
+def dr_bars(table: Table, path: Path, scale_column: int, dr_column: int, title: str,
+            colors: dict[str, tuple]) -> Path:
+    """Grouped bars of a table's DR column per scale, with 95 % CI whiskers of the IQM;
+    ``colors`` by method (:func:`method_colors`)."""
     scales = list(dict.fromkeys(row[scale_column] for row in table.rows))
     methods = list(dict.fromkeys(row[scale_column + 1] for row in table.rows
                                  if isinstance(row[dr_column], Stat)))
@@ -73,7 +85,7 @@ def dr_bars(table: Table, path: Path, scale_column: int, dr_column: int, title: 
         values = [stats[s].iqm for s in scales if s in stats]
         errors = np.array([[stats[s].iqm - stats[s].low, stats[s].high - stats[s].iqm]
                            for s in scales if s in stats]).T
-        ax.bar(x, values, width, yerr=errors, label=method, capsize=2)
+        ax.bar(x, values, width, yerr=errors, label=method, capsize=2, color=colors.get(method))
     ax.set_xticks([i + 0.4 - width / 2 for i in range(len(scales))], scales)
     ax.set_ylabel("DR (IQM over seeds, 95 % CI)")
     ax.set_title(title)
@@ -103,7 +115,7 @@ def performance_profile(runs: RunsDir, path: Path, reps: int) -> Path | None:
     profiles, cis = library.create_performance_profile(scores, taus, reps=reps)
     from matplotlib.lines import Line2D
 
-    colors = {method: f"C{k}" for k, method in enumerate(profiles)}
+    colors = {method: color for method, color in method_colors(runs).items() if method in profiles}
     fig, axes = _figure(1)
     plot_utils.plot_performance_profiles(profiles, taus, performance_profile_cis=cis, colors=colors,
                                          ax=axes[0], xlabel=r"NATU ($\tau$)", labelsize="medium",

@@ -114,7 +114,7 @@ def _write_report(runs: RunsDir, name: str, out: Path, reps: int) -> dict[str, T
                                                    ("III", 1, 6, "DR vs greedy (scalability)")):
         if isinstance(results[number], Table):
             figures.append(plots.dr_bars(results[number], out / "plots" / f"dr_table_{number}.png",
-                                         scale_column, dr_column, title))
+                                         scale_column, dr_column, title, plots.method_colors(runs)))
     markdown += ["## Figures", ""] + [f"![{p.stem}](plots/{p.name})" for p in figures if p is not None]
     atomic_write_text(out / "report.md", "\n".join(markdown) + "\n")
     atomic_write_text(out / "tables.tex", "\n".join(latex))
