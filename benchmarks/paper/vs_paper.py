@@ -90,7 +90,8 @@ def table_one(runs: RunsDir, n: int) -> list[str]:
     paper_rank = {m: k + 1 for k, m in enumerate(sorted(paper, key=paper.get, reverse=True))}
     our_rank = {m: k + 1 for k, m in enumerate(sorted(ours, key=lambda m: -np.mean(ours[m])))}
     seeds = sorted({len(v) for v in ours.values()})
-    lines = [f"## Table I at N = {n} (ours: {scale}, {'/'.join(map(str, seeds))} training seeds; "
+    lines = [f"## Table I at N = {n} (ours: {scale}, {'/'.join(map(str, seeds))} training "
+             f"seed{'s' if max(seeds) > 1 else ''}; "
              + ", ".join(f"{h} {np.nanmean(heuristics.natu[h]):.3f}" for h in heuristics.natu) + ")", "",
              "| method | paper NATU | paper rank | paper DR | our NATU | our rank | ours / greedy "
              "| our DR vs greedy |", "|---|---|---|---|---|---|---|---|"]
