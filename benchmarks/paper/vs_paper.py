@@ -56,6 +56,13 @@ def _mean_std(values: list[float], signed: bool = False) -> str:
     return mean if len(values) == 1 else f"{mean} ± {values.std():.3f}"
 
 
+def _section(title: str, columns: list[str], rows: list[str]) -> list[str]:
+    """A Markdown section with a table of ``rows``; nothing when there are none."""
+    if not rows:
+        return []
+    return [f"## {title}", "", "| " + " | ".join(columns) + " |", "|" + "---|" * len(columns), *rows, ""]
+
+
 def _natu(runs: RunsDir, method: str, scale: str, run_scale: str | None = None) -> list[float]:
     """Per-seed mean NATU of ``method`` (a learned algorithm, maybe with ``+pi``) trained at ``scale``."""
     algo = method.removesuffix("+pi")
@@ -121,11 +128,9 @@ def table_two(runs: RunsDir, n: int) -> list[str]:
                  for s in common]
         rows.append(f"| {lia} - {twin} | {paper_lia - paper_twin:+.3f} | {paper_dr} % | {len(common)} | "
                     f"{_mean_std(diffs, signed=True)} | {_mean_std(_pairwise(runs, scale, lia, twin))} |")
-    if not rows:
-        return []
-    return [f"## Table II at N = {n} ({scale}): LIA against no LIA", "",
-            "| pair | paper NATU difference | paper DR (LIA wins) | our seeds | our NATU difference "
-            "| our DR (LIA wins) |", "|---|---|---|---|---|---|", *rows, ""]
+    return _section(f"Table II at N = {n} ({scale}): LIA against no LIA",
+                    ["pair", "paper NATU difference", "paper DR (LIA wins)", "our seeds",
+                     "our NATU difference", "our DR (LIA wins)"], rows)
 
 
 def table_three(runs: RunsDir, train_scale: str = "N60-M10") -> list[str]:
@@ -141,11 +146,9 @@ def table_three(runs: RunsDir, train_scale: str = "N60-M10") -> list[str]:
                 rows.append(f"| {run_scale} | {method} | {paper_lia / paper_greedy:.2f} | {paper_dr} % | "
                             f"{len(natu)} | {np.mean(natu) / greedy:.2f} | "
                             f"{_mean_std(_pairwise(runs, train_scale, method, 'greedy', run_scale))} |")
-    if not rows:
-        return []
-    return [f"## Table III: LIA_MADDPG trained at {train_scale}, run at other scales, against greedy", "",
-            "| run at | method | paper NATU / greedy | paper DR vs greedy | our seeds | our NATU / greedy "
-            "| our DR vs greedy |", "|---|---|---|---|---|---|---|", *rows, ""]
+    return _section(f"Table III: LIA_MADDPG trained at {train_scale}, run at other scales, against greedy",
+                    ["run at", "method", "paper NATU / greedy", "paper DR vs greedy", "our seeds",
+                     "our NATU / greedy", "our DR vs greedy"], rows)
 
 
 def table_four(runs: RunsDir) -> list[str]:
@@ -158,11 +161,9 @@ def table_four(runs: RunsDir) -> list[str]:
             rows.append(f"| {scale} | {paper_improved - paper_original:+.3f} | {paper_dr} % | {len(plain)} | "
                         f"{_mean_std(np.subtract(improved, plain), signed=True)} | "
                         f"{_mean_std(_pairwise(runs, scale, 'lia_maddpg+pi', 'lia_maddpg'))} |")
-    if not rows:
-        return []
-    return ["## Table IV: LIA_MADDPG with policy improvement (+pi) against without", "",
-            "| scale | paper NATU difference | paper DR (+pi wins) | our seeds | our NATU difference "
-            "| our DR (+pi wins) |", "|---|---|---|---|---|---|", *rows, ""]
+    return _section("Table IV: LIA_MADDPG with policy improvement (+pi) against without",
+                    ["scale", "paper NATU difference", "paper DR (+pi wins)", "our seeds",
+                     "our NATU difference", "our DR (+pi wins)"], rows)
 
 
 def compare(runs_dir: str | Path) -> str:
