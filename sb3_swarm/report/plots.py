@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 
 from sb3_swarm.report.collect import RunsDir
-from sb3_swarm.report.tables import BASELINES, Stat, Table
+from sb3_swarm.report.tables import BASELINES, Stat, Table, seeded_bootstrap
 from sb3_swarm.zoo.checkpoint import atomic_save
 
 
@@ -58,8 +58,9 @@ def learning_curves(runs: RunsDir, path: Path, reps: int) -> Path | None:
                 continue
             length = min(len(c["natu"]) for c in curves)  # capped runs may have fewer points
             steps = curves[0]["timesteps"][:length]
-            point, interval = library.get_interval_estimates(
-                {algo: np.stack([c["natu"][:length] for c in curves])}, per_point, reps=reps)
+            with seeded_bootstrap():
+                point, interval = library.get_interval_estimates(
+                    {algo: np.stack([c["natu"][:length] for c in curves])}, per_point, reps=reps)
             ax.plot(steps, point[algo], label=f"{algo} ({len(curves)} seeds)", color=colors[algo])
             ax.fill_between(steps, interval[algo][0], interval[algo][1], color=colors[algo], alpha=0.2)
             ax.plot(steps, curves[0]["natu_greedy"][:length], ls=":", color="grey")
@@ -112,7 +113,8 @@ def performance_profile(runs: RunsDir, path: Path, reps: int) -> Path | None:
             scores[method] = np.array([[np.nanmean(runs.heuristics[s].natu[method]) for s in scales]])
     low, high = min(v.min() for v in scores.values()), max(v.max() for v in scores.values())
     taus = np.linspace(min(low, 0.0), max(high, 1.0), 81)
-    profiles, cis = library.create_performance_profile(scores, taus, reps=reps)
+    with seeded_bootstrap():
+        profiles, cis = library.create_performance_profile(scores, taus, reps=reps)
     from matplotlib.lines import Line2D
 
     colors = {method: color for method, color in method_colors(runs).items() if method in profiles}

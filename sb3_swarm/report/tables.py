@@ -13,6 +13,8 @@ contest depends on the learned runs).
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -24,6 +26,7 @@ from sb3_swarm.report.collect import RunsDir
 LIA_PAIRS = (("lia_maddpg", "maddpg"), ("lia_mappo", "mappo"), ("lia_maac", "maac"))
 BASELINES = ("greedy", "greedy_utility", "oracle")
 CONTESTING_BASELINES = ("greedy", "greedy_utility")  # DR leaves the oracle out (DESIGN §6)
+BOOTSTRAP_SEED = 0
 
 
 @dataclass(frozen=True)
@@ -38,6 +41,21 @@ class Stat:
     high: float
 
 
+@contextmanager
+def seeded_bootstrap() -> Iterator[None]:
+    """Seed numpy's global stream for a block, then restore it.
+
+    rliable's stratified resampling draws from ``np.random`` whatever ``random_state`` says, so
+    this is what makes every confidence interval reproducible; the caller's stream is untouched.
+    """
+    state = np.random.get_state()
+    np.random.seed(BOOTSTRAP_SEED)
+    try:
+        yield
+    finally:
+        np.random.set_state(state)
+
+
 def seed_stat(values: list[float] | np.ndarray, reps: int = 2000) -> Stat:
     """:class:`Stat` of per-seed values; the IQM and its CI come from rliable."""
     from rliable import library, metrics
@@ -46,9 +64,10 @@ def seed_stat(values: list[float] | np.ndarray, reps: int = 2000) -> Stat:
     if len(values) < 2:
         value = float(values[0])
         return Stat(len(values), value, 0.0, value, value, value)
-    point, interval = library.get_interval_estimates(
-        {"x": values.reshape(-1, 1)}, lambda scores: np.array([metrics.aggregate_iqm(scores)]),
-        reps=reps)
+    with seeded_bootstrap():
+        point, interval = library.get_interval_estimates(
+            {"x": values.reshape(-1, 1)}, lambda scores: np.array([metrics.aggregate_iqm(scores)]),
+            reps=reps)
     return Stat(len(values), float(values.mean()), float(values.std()), float(point["x"][0]),
                 float(interval["x"][0, 0]), float(interval["x"][1, 0]))
 

@@ -100,7 +100,11 @@ def run_sweep(spec: SweepSpec, runs_dir: str | Path, ray_address: str | None = N
             while queue and len(in_flight) < limit:
                 key, func, args = queue.pop(0)
                 in_flight[remote[func].remote(*args)] = key
-            ready, _ = ray.wait(list(in_flight), num_returns=1)
+            # a timeout, so that the interpreter gets control back each second and a Ctrl-C
+            # (SIGINT) raises KeyboardInterrupt here even while every run is still training
+            ready, _ = ray.wait(list(in_flight), num_returns=1, timeout=1.0)
+            if not ready:
+                continue
             key = in_flight.pop(ready[0])
             try:
                 outcome = ray.get(ready[0])
