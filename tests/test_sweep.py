@@ -187,9 +187,12 @@ def _start_one_run_sweep(tmp_path, budget, every):
     spec_path = write_spec(tmp_path, seeds=[0], algorithms={"lia_maddpg": entry}, scalability=None,
                            train={"eval_freq": every, "eval_episodes": 1, "save_freq": every})
     runs_dir = tmp_path / "runs"
+    # SIGINT at its default in the child: a shell's background job (``cmd &``) ignores it, and
+    # a Python started with SIGINT ignored never raises KeyboardInterrupt
     sweep = subprocess.Popen([sys.executable, "-m", "sb3_swarm", "sweep", "--spec", str(spec_path),
                               "--runs-dir", str(runs_dir), "--workers", "1"],
-                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                             preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     return sweep, spec_path, runs_dir, runs_dir / "lia_maddpg" / "N6-M2" / "seed0"
 
 
