@@ -108,13 +108,14 @@ def _write_report(runs: RunsDir, name: str, out: Path, reps: int) -> dict[str, T
             results[number] = table
             markdown.append(to_markdown(table))
             latex.append(to_latex(table))
+    colors = plots.method_colors(runs)
     figures = [plots.learning_curves(runs, out / "plots" / "learning_curves.png", reps),
                plots.performance_profile(runs, out / "plots" / "performance_profile.png", reps)]
     for number, scale_column, dr_column, title in (("I", 0, 5, "DR, best of all methods"),
                                                    ("III", 1, 6, "DR vs greedy (scalability)")):
         if isinstance(results[number], Table):
             figures.append(plots.dr_bars(results[number], out / "plots" / f"dr_table_{number}.png",
-                                         scale_column, dr_column, title, plots.method_colors(runs)))
+                                         scale_column, dr_column, title, colors))
     markdown += ["## Figures", ""] + [f"![{p.stem}](plots/{p.name})" for p in figures if p is not None]
     atomic_write_text(out / "report.md", "\n".join(markdown) + "\n")
     atomic_write_text(out / "tables.tex", "\n".join(latex))
