@@ -8,7 +8,7 @@ from pathlib import Path
 from typing import Any
 
 from sb3_swarm.envs.config import OBSERVATION_FIELDS, SwarmConfig
-from sb3_swarm.envs.world import OBS_LAYOUT_VERSION, observation_size
+from sb3_swarm.envs.world import LAYOUT_TASK_FEATURES, observation_size
 
 METADATA_KEY = "swarm_metadata"
 
@@ -21,7 +21,7 @@ def make_metadata(algo: str, config: SwarmConfig) -> dict[str, Any]:
     """The metadata of a model of ``algo`` trained on ``config``."""
     return {
         "algo": algo,
-        "obs_layout_version": OBS_LAYOUT_VERSION,
+        "obs_layout_version": config.obs_layout,
         "reward_mode": config.reward_mode,
         "trained_n_robots": config.n_robots,
         "trained_n_tasks": config.n_tasks,
@@ -50,14 +50,19 @@ def read_metadata(path: str | Path) -> dict[str, Any] | None:
 def check_compatible(metadata: dict[str, Any], config: SwarmConfig) -> None:
     """Raise :class:`ModelMismatchError` if a model with ``metadata`` cannot run on ``config``."""
     problems = []
-    if metadata.get("obs_layout_version") != OBS_LAYOUT_VERSION:
-        problems.append(f"observation layout {metadata.get('obs_layout_version')!r} "
-                        f"!= {OBS_LAYOUT_VERSION!r}")
+    if layout_of(metadata) != config.obs_layout:
+        problems.append(f"observation layout: model {layout_of(metadata)!r}, "
+                        f"env {config.obs_layout!r}")
     for name in OBSERVATION_FIELDS:
-        if name in metadata and metadata[name] != getattr(config, name):
+        if name != "obs_layout" and name in metadata and metadata[name] != getattr(config, name):
             problems.append(f"{name}: model {metadata[name]!r}, env {getattr(config, name)!r}")
     if problems:
         raise ModelMismatchError("model does not fit this env: " + "; ".join(problems))
+
+
+def layout_of(metadata: dict[str, Any]) -> str:
+    """The observation layout a model was trained with (zips before v2 say ``v1``)."""
+    return metadata.get("obs_layout_version", "v1")
 
 
 def check_model_file(path: str | Path, config: SwarmConfig) -> None:
@@ -81,7 +86,9 @@ def config_for_model(metadata: dict[str, Any], config: SwarmConfig) -> SwarmConf
     if config.n_tasks > max_tasks:
         raise ModelMismatchError(
             f"model sees at most max_tasks={max_tasks} tasks; the env has n_tasks={config.n_tasks}")
-    return config.replace(**{name: metadata[name] for name in OBSERVATION_FIELDS if name in metadata})
+    fields = {name: metadata[name] for name in OBSERVATION_FIELDS
+              if name in metadata and name != "obs_layout"}
+    return config.replace(**fields, obs_layout=layout_of(metadata))
 
 
 def infer_metadata(observation_size_: int, action_space: Any, config: SwarmConfig,
@@ -92,16 +99,22 @@ def infer_metadata(observation_size_: int, action_space: Any, config: SwarmConfi
     else:
         action_type, max_tasks = "continuous", int(action_space.shape[0])
     per_neighbor = max_tasks + 6
-    rest = observation_size_ - 6 - 11 * max_tasks
-    if rest < 0 or rest % per_neighbor:
+    fits = {layout: observation_size_ - 6 - (1 + len(features)) * max_tasks
+            for layout, features in LAYOUT_TASK_FEATURES.items()}
+    fits = {layout: rest for layout, rest in fits.items() if rest >= 0 and rest % per_neighbor == 0}
+    if not fits:
         raise ModelMismatchError(
             f"model observations of size {observation_size_} fit no swarm layout "
-            f"{OBS_LAYOUT_VERSION} with max_tasks={max_tasks}")
-    alpha = rest // per_neighbor
+            f"({', '.join(LAYOUT_TASK_FEATURES)}) with max_tasks={max_tasks}")
+    layout = max(fits)  # the newest layout the size fits
+    alpha = fits[layout] // per_neighbor
     meta = make_metadata(algo, config.replace(max_tasks=max(max_tasks, config.n_tasks),
-                                              alpha=alpha, action_type=action_type))
+                                              alpha=alpha, action_type=action_type,
+                                              obs_layout=layout))
     meta["max_tasks"] = max_tasks
-    probe = config.replace(max_tasks=max_tasks, alpha=alpha) if config.n_tasks <= max_tasks else None
+    probe = None
+    if config.n_tasks <= max_tasks:
+        probe = config.replace(max_tasks=max_tasks, alpha=alpha, obs_layout=layout)
     if probe is not None and observation_size(probe) != observation_size_:
         raise ModelMismatchError("inconsistent observation size")
     return meta

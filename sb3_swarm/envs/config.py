@@ -11,9 +11,10 @@ from typing import Any
 MOTIONS = ("random", "horizontal", "vertical", "circular")
 REWARD_MODES = ("paper", "utility")
 ACTION_TYPES = ("discrete", "continuous")
+OBS_LAYOUTS = ("v1", "v2")
 
 #: Fields that shape observations and actions: a saved model must match them.
-OBSERVATION_FIELDS = ("max_tasks", "alpha", "field_size", "action_type")
+OBSERVATION_FIELDS = ("max_tasks", "alpha", "field_size", "action_type", "obs_layout")
 
 PRESETS: dict[str, tuple[int, int]] = {
     "N30-M5": (30, 5),
@@ -67,6 +68,9 @@ class SwarmConfig:
         ``False`` restores the paper's unclipped eq. 8.
     action_type
         ``discrete`` (one task index) or ``continuous`` (per-task scores in [-1, 1]).
+    obs_layout
+        Observation layout: ``v2`` (default: each task's remaining room, every feature
+        inside the observation space) or ``v1`` (for models saved before v2).
     """
 
     n_robots: int = 30
@@ -89,6 +93,7 @@ class SwarmConfig:
     reward_mode: str = "paper"
     clip_congestion: bool = True
     action_type: str = "continuous"
+    obs_layout: str = "v2"
     capacity: int = field(init=False)
 
     def __post_init__(self) -> None:
@@ -134,6 +139,7 @@ class SwarmConfig:
         need(self.motion in MOTIONS, "motion", f"must be one of {MOTIONS}")
         need(self.reward_mode in REWARD_MODES, "reward_mode", f"must be one of {REWARD_MODES}")
         need(self.action_type in ACTION_TYPES, "action_type", f"must be one of {ACTION_TYPES}")
+        need(self.obs_layout in OBS_LAYOUTS, "obs_layout", f"must be one of {OBS_LAYOUTS}")
         need(isinstance(self.clip_congestion, bool), "clip_congestion", "must be a bool")
 
     def replace(self, **changes: Any) -> SwarmConfig:

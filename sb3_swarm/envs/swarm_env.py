@@ -14,7 +14,7 @@ from sb3_swarm.envs.backends import check_backend, make_world
 from sb3_swarm.envs.config import SwarmConfig, make_config
 from sb3_swarm.envs.render import render_frame
 from sb3_swarm.envs.world import (
-    OBS_LAYOUT_VERSION,
+    OBS_BOUND,
     WorldSnapshot,
     observation_layout,
 )
@@ -82,7 +82,7 @@ class SwarmTaskAllocationEnv(ParallelEnv, EzPickle):
             self.world.close()
         self.world = make_world(config, self.backend, **self._world_kwargs)
         t = config.max_tasks
-        self._obs_space = gymnasium.spaces.Box(-2.0, 2.0, (self.world.obs_size,), np.float32)
+        self._obs_space = gymnasium.spaces.Box(-OBS_BOUND, OBS_BOUND, (self.world.obs_size,), np.float32)
         if config.action_type == "discrete":
             self._act_space: gymnasium.Space = gymnasium.spaces.Discrete(t)
         else:
@@ -91,7 +91,7 @@ class SwarmTaskAllocationEnv(ParallelEnv, EzPickle):
         state_size = n * (3 + t + 1) + t * 6 + n * t
         self.state_space = gymnasium.spaces.Box(-2.0, 2.0, (state_size,), np.float32)
         self.observation_layout = observation_layout(config)
-        self.observation_layout_version = OBS_LAYOUT_VERSION
+        self.observation_layout_version = config.obs_layout
 
     @property
     def max_cycles(self) -> int:

@@ -13,22 +13,33 @@ from scipy.spatial import cKDTree
 
 from sb3_swarm.envs.config import SwarmConfig
 
-#: Version of the observation layout; bump it when :func:`observation_layout` changes.
-OBS_LAYOUT_VERSION = "v1"
+#: The current observation layout (``SwarmConfig.obs_layout`` selects one of LAYOUT_TASK_FEATURES).
+OBS_LAYOUT_VERSION = "v2"
 SPEED_SCALE = 5.0  # m/s, the normaliser of speeds and velocities in observations
-TASK_FEATURES = ("rel_x", "rel_y", "rel_vx", "rel_vy", "cos_dheading", "sin_dheading",
-                 "distance", "bound_fraction", "reward", "valid")
+OBS_BOUND = 2.0  # every observation feature lies in [-OBS_BOUND, OBS_BOUND]
+#: The per-task block of each layout; ``valid`` is always last, ``distance`` always 7th.
+LAYOUT_TASK_FEATURES = {
+    "v1": ("rel_x", "rel_y", "rel_vx", "rel_vy", "cos_dheading", "sin_dheading",
+           "distance", "bound_fraction", "reward", "valid"),
+    "v2": ("rel_x", "rel_y", "rel_vx", "rel_vy", "cos_dheading", "sin_dheading",
+           "distance", "bound_fraction", "reward", "room", "valid"),
+}
+TASK_FEATURES = LAYOUT_TASK_FEATURES[OBS_LAYOUT_VERSION]
 
 
 def observation_layout(config: SwarmConfig) -> dict[str, slice]:
-    """Named slices of a robot's observation vector (layout :data:`OBS_LAYOUT_VERSION`).
+    """Named slices of a robot's observation vector (layout ``config.obs_layout``).
 
     ``self_*`` entries describe the robot, ``tasks`` holds ``max_tasks`` blocks of
-    :data:`TASK_FEATURES`, ``neighbors`` holds ``alpha`` blocks of
+    ``LAYOUT_TASK_FEATURES[config.obs_layout]``, ``neighbors`` holds ``alpha`` blocks of
     (rel_x, rel_y, rel_vx, rel_vy, previous-target one-hot over ``max_tasks`` + "none", valid).
+
+    Layout v2 differs from v1 in the task block: ``bound_fraction`` is clipped to 1 (v1's
+    reached 5 when every robot bound one task) and ``room`` is the task's remaining room
+    ``min(capacity - bound, alpha) / alpha``, comparable with counts of observed neighbours.
     """
     t = config.max_tasks
-    n_task = len(TASK_FEATURES)
+    n_task = len(LAYOUT_TASK_FEATURES[config.obs_layout])
     n_neigh = 4 + t + 1 + 1
     start_tasks = 6 + t
     start_neigh = start_tasks + t * n_task
@@ -101,6 +112,11 @@ class SwarmWorld:
                                  + np.arange(config.alpha) * neigh_width)
         # divisors of the neighbour features x, y, vx, vy
         self._neighbor_scale = np.array([config.field_size] * 2 + [SPEED_SCALE] * 2)[:, None, None]
+        self._task_features = LAYOUT_TASK_FEATURES[config.obs_layout]
+        # v2 keeps every feature in [-OBS_BOUND, OBS_BOUND]; only speeds and relative velocities
+        # can leave it, and only for speeds above the defaults', so they are clipped only then
+        fastest = max(config.robot_speed[1], config.task_speed[1])
+        self._clip_speeds = config.obs_layout == "v2" and 2 * fastest / SPEED_SCALE > OBS_BOUND
         self._seeded = False
 
     # ------------------------------------------------------------------ scenario
@@ -136,6 +152,8 @@ class SwarmWorld:
         self.moved = np.zeros(n)
         self.reward_terms = {key: np.zeros(n) for key in ("travel", "congestion", "task")}
         self._neighbors_cache = None
+        self._obs.fill(0.0)
+        self._hot = np.zeros(0, dtype=np.int64)  # flat indices of the one-hots observe() set
         self._seeded = True
 
     def _task_paths(self, pos0: np.ndarray, heading0: np.ndarray,
@@ -383,7 +401,9 @@ class SwarmWorld:
                 np.broadcast_to(self._arange, (n, n)).copy()
             dist = dist_all[self._arange[:, None], idx]
         else:
-            dist, idx = cKDTree(self.robot_pos).query(self.robot_pos, k=k)
+            # an unbalanced, non-compact tree builds faster and answers the same
+            tree = cKDTree(self.robot_pos, balanced_tree=False, compact_nodes=False)
+            dist, idx = tree.query(self.robot_pos, k=k)
         idx, dist = self._order_neighbors(idx, dist, alpha)
         valid = np.isfinite(dist)
         if cfg.perception_radius is not None:
@@ -429,33 +449,49 @@ class SwarmWorld:
         cfg, n, m, t = self.config, self.n_robots, self.n_tasks, self.config.max_tasks
         size = cfg.field_size
         obs = self._obs
-        obs.fill(0.0)
+        # every entry but the one-hots is overwritten below: clear only last call's ones
+        np.put(obs, self._hot, 0.0)
         pos, vel, heading = self.robot_pos, self.robot_vel, self.robot_heading
         obs[:, 0:2] = pos / size
         obs[:, 2] = self.robot_speed / SPEED_SCALE
-        obs[:, 3] = np.cos(heading)
-        obs[:, 4] = np.sin(heading)
+        if self._clip_speeds:
+            np.clip(obs[:, 2], -OBS_BOUND, OBS_BOUND, out=obs[:, 2])
+        cos_h, sin_h = np.cos(heading), np.sin(heading)
+        obs[:, 3] = cos_h
+        obs[:, 4] = sin_h
         obs[:, 5] = ~self.robot_bound
         has_target = self.robot_target >= 0
-        np.put(obs, (self._target_offset + self.robot_target)[has_target], 1.0)
+        hot_targets = (self._target_offset + self.robot_target)[has_target]
+        np.put(obs, hot_targets, 1.0)
+        self._hot = hot_targets
         # tasks: feature f of task j for robot i is tasks_t[f, j, i]
         start = 6 + t
-        nf = len(TASK_FEATURES)
+        nf = len(self._task_features)
         tasks_t = obs[:, start:start + t * nf].reshape(n, t, nf)[:, :m].transpose(2, 1, 0)
         task_pos, task_heading = self.task_pos, self.task_heading
         rel_x = (task_pos[:, 0, None] - pos[:, 0]) / size
         rel_y = (task_pos[:, 1, None] - pos[:, 1]) / size
         tasks_t[0] = rel_x
         tasks_t[1] = rel_y
-        tasks_t[2] = ((self.task_speed * np.cos(task_heading))[:, None] - vel[:, 0]) / SPEED_SCALE
-        tasks_t[3] = ((self.task_speed * np.sin(task_heading))[:, None] - vel[:, 1]) / SPEED_SCALE
-        dheading = task_heading[:, None] - heading
-        tasks_t[4] = np.cos(dheading)
-        tasks_t[5] = np.sin(dheading)
+        cos_t, sin_t = np.cos(task_heading)[:, None], np.sin(task_heading)[:, None]
+        tasks_t[2] = (self.task_speed[:, None] * cos_t - vel[:, 0]) / SPEED_SCALE
+        tasks_t[3] = (self.task_speed[:, None] * sin_t - vel[:, 1]) / SPEED_SCALE
+        # cos and sin of (task heading - robot heading) by the angle-difference identities
+        tasks_t[4] = cos_t * cos_h + sin_t * sin_h
+        tasks_t[5] = sin_t * cos_h - cos_t * sin_h
         tasks_t[6] = np.sqrt(rel_x * rel_x + rel_y * rel_y)
-        tasks_t[7] = (self.task_bound / self.capacity)[:, None]
+        bound_fraction = self.task_bound / self.capacity
+        if nf == 11:  # layout v2
+            tasks_t[7] = np.minimum(bound_fraction, 1.0)[:, None]
+            cap = max(cfg.alpha, 1)
+            room = np.minimum(np.maximum(self.capacity - self.task_bound, 0), cap)
+            tasks_t[9] = (room / cap)[:, None]
+        else:
+            tasks_t[7] = bound_fraction[:, None]
         tasks_t[8] = self.reward.T
-        tasks_t[9] = 1.0
+        tasks_t[nf - 1] = 1.0
+        if self._clip_speeds:
+            np.clip(tasks_t[2:4], -OBS_BOUND, OBS_BOUND, out=tasks_t[2:4])
         # neighbours: relative position and velocity, previous-target one-hot, valid flag
         alpha = cfg.alpha
         if alpha > 0:
@@ -473,6 +509,10 @@ class SwarmWorld:
             prev = self.robot_target.take(safe)
             prev[prev < 0] = t
             flat = self._neighbor_offset + prev
-            np.put(obs, flat if all_valid else flat[valid], 1.0)
+            hot_neighbors = flat if all_valid else flat[valid]
+            np.put(obs, hot_neighbors, 1.0)
+            self._hot = np.concatenate((hot_targets, hot_neighbors.ravel()))
             neigh[:, :, -1] = valid
+            if self._clip_speeds:
+                np.clip(neigh[:, :, 2:4], -OBS_BOUND, OBS_BOUND, out=neigh[:, :, 2:4])
         return obs

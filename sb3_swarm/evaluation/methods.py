@@ -8,6 +8,7 @@ from typing import Any
 import numpy as np
 
 from sb3_swarm.common.metadata import (
+    ModelMismatchError,
     check_compatible,
     config_for_model,
     infer_metadata,
@@ -15,9 +16,8 @@ from sb3_swarm.common.metadata import (
 )
 from sb3_swarm.envs.config import SwarmConfig
 from sb3_swarm.envs.world import SwarmWorld
-from sb3_swarm.heuristics import GreedyPolicy, OraclePolicy, PolicyImprovement, RandomPolicy
+from sb3_swarm.heuristics import HEURISTICS, PolicyImprovement, is_heuristic, make_heuristic
 
-HEURISTICS = ("random", "greedy", "greedy_utility", "oracle")
 PI_SUFFIX = "+pi"
 
 
@@ -87,7 +87,14 @@ def load_model_policy(spec: str, config: SwarmConfig) -> tuple[ModelPolicy, Swar
                          f"of sb3-swarm ({first[1].strip() if len(first) > 1 else first[0]})") from None
     if metadata is None:
         metadata = infer_metadata(model.observation_space.shape[0], model.action_space, config, name)
-    run_config = config_for_model(metadata, config)
+    try:
+        run_config = config_for_model(metadata, config)
+    except ModelMismatchError as error:  # more tasks than the model has slots for
+        max_tasks = metadata.get("max_tasks")
+        raise ModelMismatchError(
+            f"{path}: {error}. Evaluate it at M <= {max_tasks} (e.g. --env "
+            f"N{config.n_robots}-M{max_tasks}), or train a model with more task slots "
+            f"(sb3-swarm train ... --env-kwargs max_tasks:{config.n_tasks})") from None
     check_compatible(metadata, run_config)
     return ModelPolicy(model, metadata), run_config
 
@@ -97,18 +104,13 @@ def resolve_method(name: str, config: SwarmConfig):
     if not isinstance(name, str) or not name:
         raise ValueError(f"invalid method {name!r}")
     base_name = name[: -len(PI_SUFFIX)] if name.endswith(PI_SUFFIX) else name
-    if base_name == "random":
-        policy, run_config = RandomPolicy(), config
-    elif base_name == "greedy":
-        policy, run_config = GreedyPolicy("paper"), config
-    elif base_name == "greedy_utility":
-        policy, run_config = GreedyPolicy("utility"), config
-    elif base_name == "oracle":
-        policy, run_config = OraclePolicy(), config
+    if is_heuristic(base_name):
+        policy, run_config = make_heuristic(base_name), config
     elif base_name.endswith(".zip") or Path(base_name.rpartition(":")[2]).suffix == ".zip":
         policy, run_config = load_model_policy(base_name, config)
     else:
-        raise ValueError(f"unknown method {name!r}: use one of {list(HEURISTICS)}, a model "
+        raise ValueError(f"unknown method {name!r}: use one of {list(HEURISTICS)} (options as "
+                         f"cbaa:rounds=3), a model "
                          f"path (.zip, or algo:path.zip), optionally with '{PI_SUFFIX}'")
     if name.endswith(PI_SUFFIX):
         policy = PolicyImprovement(policy)

@@ -1,5 +1,6 @@
 """Heuristic policies, the utility bound and policy improvement (Alg. 2)."""
 
+from sb3_swarm.heuristics.auction import CBAAPolicy, LocalAuctionPolicy, local_auction_choices
 from sb3_swarm.heuristics.bound import least_travel, utility_bound
 from sb3_swarm.heuristics.policies import (
     GreedyPolicy,
@@ -10,8 +11,10 @@ from sb3_swarm.heuristics.policies import (
     deviation_probability,
     greedy_scores,
 )
+from sb3_swarm.heuristics.registry import HEURISTICS, LADDER, is_heuristic, make_heuristic
 
 __all__ = [
-    "GreedyPolicy", "OraclePolicy", "PolicyImprovement", "RandomPolicy", "SwarmPolicy",
-    "deviation_probability", "greedy_scores", "least_travel", "utility_bound",
+    "CBAAPolicy", "GreedyPolicy", "HEURISTICS", "LADDER", "LocalAuctionPolicy", "OraclePolicy",
+    "PolicyImprovement", "RandomPolicy", "SwarmPolicy", "deviation_probability", "greedy_scores",
+    "is_heuristic", "least_travel", "local_auction_choices", "make_heuristic", "utility_bound",
 ]

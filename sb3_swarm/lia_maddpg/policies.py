@@ -14,20 +14,28 @@ from torch import nn
 from sb3_swarm.lia import aggregate, lia_weights, mean_weights, pairwise_distances, related_set
 
 CRITIC_INPUTS = ("lia", "global_mean", "joint", "none")
-TASK_FEATURES = 10  # per-task block of observation layout v1
-PER_TASK_INPUT = 6 + TASK_FEATURES + 3
 COMPETITION_SCALE = 10.0
-TASK_DISTANCE = 6  # index of the distance / L feature inside a task block
+TASK_DISTANCE = 6  # index of the distance / L feature inside a task block (every layout)
+PER_TASK_EXTRA = 3  # is-my-target, neighbour share, closer competitors
 
 
 class ObservationView:
-    """Named views of layout-v1 observations (..., obs_dim), for ``max_tasks`` and ``alpha``."""
+    """Named views of swarm observations (..., obs_dim), for ``max_tasks`` and ``alpha``.
 
-    def __init__(self, max_tasks: int, alpha: int, bind_distance: float = 0.03) -> None:
+    The layout (v1: 10 task features, v2: 11) is read off ``obs_dim``.
+    """
+
+    def __init__(self, max_tasks: int, alpha: int, obs_dim: int, bind_distance: float = 0.03) -> None:
         self.max_tasks, self.alpha = max_tasks, alpha
         self.bind_distance = bind_distance
+        task_part = obs_dim - 6 - max_tasks - alpha * (max_tasks + 6)
+        if task_part <= 0 or task_part % max_tasks:
+            raise ValueError(f"observations of size {obs_dim} fit no swarm layout with "
+                             f"max_tasks={max_tasks}, alpha={alpha}")
+        self.task_features = task_part // max_tasks
+        self.per_task_input = 6 + self.task_features + PER_TASK_EXTRA
         self.tasks_start = 6 + max_tasks
-        self.neighbors_start = self.tasks_start + max_tasks * TASK_FEATURES
+        self.neighbors_start = self.tasks_start + max_tasks * self.task_features
 
     def positions(self, obs: th.Tensor) -> th.Tensor:
         return obs[..., 0:2]
@@ -41,7 +49,7 @@ class ObservationView:
 
     def tasks(self, obs: th.Tensor) -> th.Tensor:
         stop = self.neighbors_start
-        return obs[..., self.tasks_start:stop].unflatten(-1, (self.max_tasks, TASK_FEATURES))
+        return obs[..., self.tasks_start:stop].unflatten(-1, (self.max_tasks, self.task_features))
 
     def valid_tasks(self, obs: th.Tensor) -> th.Tensor:
         return self.tasks(obs)[..., -1] > 0.5
@@ -51,7 +59,7 @@ class ObservationView:
         return self.tasks(obs)[..., TASK_DISTANCE]
 
     def per_task(self, obs: th.Tensor) -> th.Tensor:
-        """(..., max_tasks, 19): self block, task block, is-my-target, the share of my
+        """(..., max_tasks, per_task_input): self block, task block, is-my-target, the share of my
         neighbours whose previous target is the task, and the share of those that are
         closer to it than I am and not yet bound there (they would take its slots first)."""
         t = self.max_tasks
@@ -123,7 +131,7 @@ class SwarmActor(nn.Module):
         if arch not in ("per_task", "mlp"):
             raise ValueError(f"actor_arch={arch!r}: must be 'per_task' or 'mlp'")
         self.view, self.arch = view, arch
-        in_dim, out_dim = (PER_TASK_INPUT, 1) if arch == "per_task" else (obs_dim, view.max_tasks)
+        in_dim, out_dim = (view.per_task_input, 1) if arch == "per_task" else (obs_dim, view.max_tasks)
         self.net = ResidualMLP(in_dim, out_dim, hidden, n_hidden, normalization)
 
     def logits(self, obs: th.Tensor) -> th.Tensor:
@@ -175,7 +183,7 @@ class LIACritic(nn.Module):
             self.joint_embed = nn.Linear(n_robots * (obs_dim + t), hidden)
         else:
             context_dim = 0
-        self.q_net = ResidualMLP(obs_dim + t + PER_TASK_INPUT - 6 + context_dim, 1, hidden,
+        self.q_net = ResidualMLP(obs_dim + t + view.per_task_input - 6 + context_dim, 1, hidden,
                                  n_hidden, normalization)
 
     def features(self, obs: th.Tensor) -> th.Tensor:
@@ -275,7 +283,7 @@ class TargetActorCriticPolicy(BasePolicy):
         self.hidden, self.n_hidden, self.normalization = hidden, n_hidden, normalization
         self.actor_hidden = actor_hidden
         self.lia_alpha, self.lia_beta, self.min_distance = lia_alpha, lia_beta, min_distance
-        self.view = ObservationView(max_tasks, obs_alpha)
+        self.view = ObservationView(max_tasks, obs_alpha, observation_space.shape[0])
 
     @abstractmethod
     def _make_actor(self, obs_dim: int) -> nn.Module:

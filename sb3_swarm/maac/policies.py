@@ -28,7 +28,6 @@ from torch import nn
 
 from sb3_swarm.lia import nearest_robots, pairwise_distances, related_set
 from sb3_swarm.lia_maddpg.policies import (
-    PER_TASK_INPUT,
     ObservationView,
     ResidualMLP,
     SwarmActor,
@@ -37,7 +36,6 @@ from sb3_swarm.lia_maddpg.policies import (
 from sb3_swarm.mappo.policies import MASKED_LOGIT
 
 ATTENTIONS = ("dense", "lia")
-TASK_INPUT = PER_TASK_INPUT - 6  # per-task features without the robot's self block
 #: Attention logit of a robot outside the set attended to (finite: no NaN in empty rows).
 OUTSIDE = -1e9
 
@@ -104,14 +102,14 @@ class AttentionCritic(nn.Module):
             raise ValueError(f"attention_heads={heads!r}: must divide hidden={hidden}")
         self.view, self.attention, self.heads = view, attention, heads
         self.lia_alpha, self.lia_beta, self.min_distance = lia_alpha, lia_beta, min_distance
-        t = view.max_tasks
+        t, task_input = view.max_tasks, view.per_task_input - 6  # per-task input without self block
         self.state_encoder = nn.Sequential(nn.Linear(obs_dim, hidden), nn.LeakyReLU())
-        self.action_encoder = nn.Sequential(nn.Linear(obs_dim + t + TASK_INPUT, hidden), nn.LeakyReLU())
+        self.action_encoder = nn.Sequential(nn.Linear(obs_dim + t + task_input, hidden), nn.LeakyReLU())
         self.query = nn.Linear(hidden, hidden, bias=False)
         self.key = nn.Linear(hidden, hidden, bias=False)
         self.value = nn.Sequential(nn.Linear(hidden, hidden), nn.LeakyReLU())
         self.mix = nn.Sequential(nn.Linear(2 * hidden, hidden), nn.LeakyReLU())
-        self.q_head = ResidualMLP(hidden + TASK_INPUT, 1, hidden, n_hidden, normalization)
+        self.q_head = ResidualMLP(hidden + task_input, 1, hidden, n_hidden, normalization)
 
     def _split(self, x: th.Tensor) -> th.Tensor:
         return x.unflatten(-1, (self.heads, -1))
@@ -208,7 +206,7 @@ class AttentionCritic(nn.Module):
             ``"lia"``, robot i's own entry picks the same-task part of G_i; the Q of its other
             choices keeps that set, as MAAC keeps what robot i attended to.
         """
-        tasks = self.view.per_task(obs)[..., 6:]  # (B, N, T, TASK_INPUT)
+        tasks = self.view.per_task(obs)[..., 6:]  # (B, N, T, per_task_input - 6)
         state, query, key, value = self.encode(obs, actions, tasks)
         if self.attention == "dense":
             attended = self._dense(query, key, value)

@@ -150,7 +150,7 @@ class MAPPOPolicy(BasePolicy):
         self.actor_arch, self.normalization = actor_arch, normalization
         self.lia_alpha, self.lia_beta, self.min_distance = lia_alpha, lia_beta, min_distance
         self.value_norm_beta = value_norm_beta
-        self.view = ObservationView(max_tasks, obs_alpha)
+        self.view = ObservationView(max_tasks, obs_alpha, observation_space.shape[0])
         obs_dim = observation_space.shape[0]
         width = actor_hidden or (64 if actor_arch == "per_task" else hidden)
         self.actor = SwarmActor(self.view, obs_dim, width, n_hidden, normalization, actor_arch)

@@ -16,7 +16,7 @@ from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.type_aliases import Schedule
 from torch import nn
 
-from sb3_swarm.lia_maddpg.policies import PER_TASK_INPUT, ObservationView, ResidualMLP
+from sb3_swarm.lia_maddpg.policies import ObservationView, ResidualMLP
 
 Q_ARCHS = ("per_task", "mlp")
 
@@ -36,7 +36,7 @@ class AgentQNetwork(nn.Module):
         if arch not in Q_ARCHS:
             raise ValueError(f"q_arch={arch!r}: must be one of {Q_ARCHS}")
         self.view, self.arch = view, arch
-        in_dim, out_dim = (PER_TASK_INPUT, 1) if arch == "per_task" else (obs_dim, view.max_tasks)
+        in_dim, out_dim = (view.per_task_input, 1) if arch == "per_task" else (obs_dim, view.max_tasks)
         self.net = ResidualMLP(in_dim + extra_dim, out_dim, hidden, n_hidden, normalization)
 
     def forward(self, obs: th.Tensor, extra: th.Tensor | None = None,
@@ -139,7 +139,7 @@ class QMIXPolicy(BasePolicy):
         self.normalization = normalization
         self.state_embed, self.mixing_embed = state_embed, mixing_embed
         self.hypernet_embed = hypernet_embed
-        self.view = ObservationView(max_tasks, obs_alpha)
+        self.view = ObservationView(max_tasks, obs_alpha, observation_space.shape[0])
         self.obs_dim = observation_space.shape[0]
         self.q_net, self.q_net_target = self._make_q_net(), self._make_q_net()
         self.mixer, self.mixer_target = self._make_mixer(), self._make_mixer()
