@@ -24,9 +24,62 @@ def test_gif_written(cfg, tmp_path, backend):
     assert result["path"] == out and out.is_file()
     frames = iio.imread(out, index=None)
     assert frames.shape[0] == result["frames"] == 7
-    assert frames.shape[1:3] == (480, 480)
+    height, width = frames.shape[1:3]
+    assert width == 480 and height > 480 and height % 16 == 0  # the field, a header, a legend
     assert not np.array_equal(frames[0], frames[-1])
     assert list(tmp_path.iterdir()) == [out]  # no temporary file left behind
+    bare = record_episode("greedy", cfg, seed=0, backend=backend, out=tmp_path / "bare.gif",
+                          max_steps=2, progress=False, labels=False)
+    assert iio.imread(bare["path"], index=None).shape[1:3] == (480, 480)
+
+
+def test_every_frame_is_labelled(cfg, tmp_path):
+    """The header changes with the step and the utility; the legend stays; the GIF's last
+    status line reports the episode's utility."""
+    from sb3_swarm.envs import SwarmWorld
+    from sb3_swarm.visuals.frames import status_line
+
+    result = record_episode("greedy", cfg, seed=0, out=tmp_path / "run.gif", max_steps=6,
+                            progress=False, size=320)
+    frames = iio.imread(result["path"], index=None)
+    header, legend = slice(0, 30), slice(-20, None)
+    assert not np.array_equal(frames[0][header], frames[-1][header])
+    assert np.array_equal(frames[0][legend], frames[-1][legend])
+    assert (frames[0][header] < 100).any() and (frames[0][legend] < 100).any()  # text drawn
+    world = SwarmWorld(cfg)
+    world.reset(0)
+    policy = GreedyPolicy()
+    policy.reset(0)
+    while not world.done:
+        world.step(policy.act(world, None))
+    line = status_line(world.snapshot(), cfg.max_cycles, cfg.field_size)
+    assert line.startswith(f"step {world.step_count}/{cfg.max_cycles}")
+    assert f"utility {world.utility().sum():+.2f}" in line
+    assert f"bound {int(world.robot_bound.sum())}/{cfg.n_robots}" in line
+
+
+def test_tasks_at_the_edge_are_drawn_whole(cfg):
+    import dataclasses
+
+    from sb3_swarm.envs import SwarmWorld
+    from sb3_swarm.envs.render import task_colors
+    from sb3_swarm.visuals.frames import field_picture
+
+    world = SwarmWorld(cfg)
+    world.reset(0)
+    snap = world.snapshot()
+    corner = dataclasses.replace(snap, task_pos=np.array([[0.0, 0.0], [500.0, 500.0], [500, 600]]),
+                                 robot_pos=np.full_like(snap.robot_pos, 500.0))
+
+    class _Corner:
+        config = cfg
+
+        def snapshot(self):
+            return corner
+
+    picture = field_picture(_Corner(), size=480)
+    color = task_colors(3)[0]
+    assert (picture == color).all(axis=-1).sum() == 13 * 13  # the whole square, none cut off
 
 
 def test_mp4_written(cfg, tmp_path):
@@ -36,7 +89,8 @@ def test_mp4_written(cfg, tmp_path):
     assert out.is_file() and out.stat().st_size > 0
     reader = iio2.get_reader(out, format="FFMPEG")
     assert reader.count_frames() == result["frames"] == 5
-    assert reader.get_meta_data()["size"] == (480, 480)
+    width, height = reader.get_meta_data()["size"]
+    assert width == 480 and height > 480
     reader.close()
 
 

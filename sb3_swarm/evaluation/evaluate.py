@@ -8,6 +8,7 @@ from sb3_swarm.envs.backends import check_backend, make_world
 from sb3_swarm.envs.config import SwarmConfig
 from sb3_swarm.envs.world import SwarmWorld
 from sb3_swarm.evaluation.methods import resolve_method
+from sb3_swarm.evaluation.progress import Progress
 from sb3_swarm.heuristics import SwarmPolicy, utility_bound
 
 HELD_OUT_FIRST_SEED = 100_000
@@ -55,13 +56,16 @@ def evaluate_methods(methods: list, config: SwarmConfig, n_scenarios: int = 100,
     Parameters
     ----------
     methods
-        Method names (``random``, ``greedy``, ``greedy_utility``, ``oracle``, a model zip,
-        ``algo:path.zip``, each optionally ``+pi``) or ``(name, SwarmPolicy)`` pairs.
+        Method names (a heuristic of :data:`~sb3_swarm.heuristics.LADDER`, with options as
+        ``cbaa:rounds=3``, a model zip, ``algo:path.zip``, each optionally ``+pi``) or
+        ``(name, SwarmPolicy)`` pairs.
         ``greedy`` is always run as the baseline of ``dr_vs_greedy``.
     config
         The scale to evaluate at; models run with their own observation fields.
     n_scenarios, first_seed
         Scenario seeds ``first_seed ... first_seed + n_scenarios - 1``.
+    progress
+        Show progress over the scenarios (a bar on a terminal, plain lines elsewhere).
     backend, world_kwargs
         ``"numpy"`` or ``"pybullet"`` (physics-integrated motion; ``world_kwargs`` such as
         ``accel_limit`` and ``collisions`` go to it). U* always comes from the scenario itself.
@@ -90,18 +94,18 @@ def evaluate_methods(methods: list, config: SwarmConfig, n_scenarios: int = 100,
     seeds = [int(first_seed) + k for k in range(int(n_scenarios))]
     bounds = scenario_bounds(config, seeds)
     rows = []
-    iterator = enumerate(seeds)
-    if progress:
-        from tqdm import tqdm
-
-        iterator = tqdm(iterator, total=len(seeds), desc="scenarios")
-    for k, seed in iterator:
+    bar = Progress(len(seeds), "[evaluate] scenarios", unit="scenario") if progress else None
+    for k, seed in enumerate(seeds):
         for name, policy, world in resolved:
             result = run_episode(policy, world, seed)
             natu = result["utility"] / bounds[k] if bounds[k] > 0 else float("nan")
             rows.append({"scenario": k, "seed": seed, "method": name, "utility": result["utility"],
                          "natu": natu, "natc": result["natc"], "bound_rate": result["bound_rate"],
                          "overfull_bindings": result["overfull_bindings"]})
+        if bar is not None:
+            bar.update()
+    if bar is not None:
+        bar.close()
     shown = names if "greedy" in names else names + ["greedy"]
     return rows, summarize(rows, shown, config)
 

@@ -9,6 +9,10 @@ import tempfile
 from collections.abc import Sequence
 from pathlib import Path
 
+import numpy as np
+
+from sb3_swarm.evaluation.methods import PI_SUFFIX
+
 
 def atomic_write_text(path: str | Path, text: str) -> None:
     """Write ``text`` to ``path`` through a temporary file and ``os.replace``."""
@@ -36,16 +40,90 @@ def csv_text(rows: list[dict], columns: Sequence[str]) -> str:
     return buffer.getvalue()
 
 
+LEGEND = """\
+NATU: utility U over the clairvoyant bound U* of the same scenario (1 is the bound; mean ± std
+over scenarios). NATC: mean binding step / max_cycles (lower binds sooner; a robot never bound
+counts max_cycles). DR: share of scenarios in which the method has the highest U of the methods
+in the table (ties split; the oracle is a reference, not a contestant: -). DR vs greedy: share
+of scenarios in which it beats greedy (ties count half). bound: share of robots bound at the
+end. overfull: robots per scenario that bound to an already full task (unpaid). utility: U,
+the robots' task rewards minus their travel / L. +pi: with policy improvement (Alg. 2).
+"""
+
+
+def method_order(methods: Sequence[str]) -> list[str]:
+    """``methods`` with the heuristics first, weakest to strongest (the ladder of
+    :data:`~sb3_swarm.heuristics.LADDER`, each followed by its ``+pi``), then the others in
+    the order given."""
+    from sb3_swarm.heuristics import LADDER
+
+    def key(item: tuple[int, str]) -> tuple:
+        index, method = item
+        improved = method.endswith(PI_SUFFIX)
+        base = (method[: -len(PI_SUFFIX)] if improved else method).partition(":")[0]
+        return (0, LADDER.index(base), improved, index) if base in LADDER else (1, index)
+
+    return [method for _, method in sorted(enumerate(methods), key=key)]
+
+
+def short_names(methods: Sequence[str]) -> dict[str, str]:
+    """A short row label per method: a model path becomes its file name without ``.zip``
+    (with its folders where two models would read the same), ``+pi`` kept."""
+    models = {}
+    for method in methods:
+        base = method[: -len(PI_SUFFIX)] if method.endswith(PI_SUFFIX) else method
+        path = base.rpartition(":")[2]
+        if path.endswith(".zip"):
+            models[method] = (Path(path).with_suffix("").parts, method[len(base):])
+    paths = {parts for parts, _ in models.values()}
+    others = {method for method in methods if method not in models}
+
+    def clash(depth: int) -> bool:
+        labels = {"/".join(parts[-depth:]) for parts in paths}
+        return len(labels) < len(paths) or bool(labels & others)
+
+    depth = 1
+    while paths and clash(depth) and depth < max(map(len, paths)):
+        depth += 1
+    if paths and clash(depth):
+        return {method: method for method in methods}
+    return {method: "/".join(models[method][0][-depth:]) + models[method][1]
+            if method in models else method for method in methods}
+
+
+def _number(value: float, digits: int, spread: float | None = None) -> str:
+    if value is None or not np.isfinite(value):
+        return "-"
+    if spread is None or not np.isfinite(spread):
+        return f"{value:.{digits}f}"
+    return f"{value:.{digits}f} ± {spread:.{digits}f}"
+
+
 def markdown_table(summary: list[dict]) -> str:
-    """The summary as a Markdown table."""
+    """The summary as a Markdown table: the ladder's heuristics first, weakest to strongest,
+    model rows by short name with their paths below it, ``-`` where a figure does not apply."""
+    by_method = {row["method"]: row for row in summary}
+    order = method_order(list(by_method))
+    labels = short_names(order)
     head = ("| method | NATU | NATC | DR | DR vs greedy | bound | overfull | utility |\n"
             "|---|---|---|---|---|---|---|---|\n")
-    lines = [
-        f"| {r['method']} | {r['natu_mean']:.3f} ± {r['natu_std']:.3f} | "
-        f"{r['natc_mean']:.3f} ± {r['natc_std']:.3f} | {r['dr']:.2f} | {r['dr_vs_greedy']:.2f} | "
-        f"{r['bound_rate_mean']:.3f} | {r['overfull_mean']:.2f} | {r['utility_mean']:.2f} |"
-        for r in summary]
-    return head + "\n".join(lines) + "\n"
+    lines = []
+    for method in order:
+        r = by_method[method]
+        lines.append(
+            f"| {labels[method]} | {_number(r['natu_mean'], 3, r['natu_std'])} | "
+            f"{_number(r['natc_mean'], 3, r['natc_std'])} | {_number(r['dr'], 2)} | "
+            f"{_number(r['dr_vs_greedy'], 2)} | {_number(r['bound_rate_mean'], 3)} | "
+            f"{_number(r['overfull_mean'], 2)} | {_number(r['utility_mean'], 2)} |")
+    paths = {}
+    for method in order:
+        if labels[method] != method:
+            improved = method.endswith(PI_SUFFIX)
+            label, path = ((labels[method][: -len(PI_SUFFIX)], method[: -len(PI_SUFFIX)])
+                           if improved else (labels[method], method))
+            paths.setdefault(label, path)
+    notes = "".join(f"- `{label}`: `{path}`\n" for label, path in paths.items())
+    return head + "\n".join(lines) + "\n" + (f"\n{notes}" if notes else "")
 
 
 def write_results(out_dir: str | Path, scenario_rows: list[dict], summary: list[dict],
@@ -56,4 +134,4 @@ def write_results(out_dir: str | Path, scenario_rows: list[dict], summary: list[
     out = Path(out_dir)
     atomic_write_text(out / "scenarios.csv", csv_text(scenario_rows, SCENARIO_COLUMNS))
     atomic_write_text(out / "summary.csv", csv_text(summary, SUMMARY_COLUMNS))
-    atomic_write_text(out / "summary.md", f"# {title}\n\n" + markdown_table(summary))
+    atomic_write_text(out / "summary.md", f"# {title}\n\n{markdown_table(summary)}\n{LEGEND}")

@@ -13,8 +13,8 @@ import numpy as np
 
 from sb3_swarm.envs.backends import BACKENDS, check_backend, make_world  # noqa: F401
 from sb3_swarm.envs.config import SwarmConfig
-from sb3_swarm.envs.render import render_frame
 from sb3_swarm.envs.world import SwarmWorld
+from sb3_swarm.visuals.frames import field_picture, labelled_frame, status_line
 
 VIDEO_SUFFIXES = (".gif", ".mp4")
 
@@ -59,12 +59,17 @@ def resolve_policy(policy: Any, config: SwarmConfig) -> tuple[Any, SwarmConfig, 
 
 
 def render_world(world: SwarmWorld, size: int = 480) -> np.ndarray:
-    """(size, size, 3) uint8 picture: PyBullet's TinyRenderer for a PyBullet world, else the
-    numpy raster."""
-    if hasattr(world, "render_rgb"):
-        return world.render_rgb()
-    cfg = world.config
-    return render_frame(world.snapshot(), cfg.field_size, cfg.d_bind, size=size)
+    """(size, size, 3) uint8 picture of the field: PyBullet's TinyRenderer for a PyBullet
+    world, else the numpy raster (with a margin, so that tasks at the edge are whole)."""
+    return field_picture(world, size)
+
+
+def method_title(name: str, config: SwarmConfig) -> str:
+    """``name on N30-M5 (30 robots, 5 tasks)``, a model path shortened to its file name."""
+    from sb3_swarm.evaluation.report import short_names
+
+    return (f"{short_names([name])[name]} on N{config.n_robots}-M{config.n_tasks} "
+            f"({config.n_robots} robots, {config.n_tasks} tasks)")
 
 
 class _VideoWriter:
@@ -108,10 +113,35 @@ class _VideoWriter:
         self.tmp.unlink(missing_ok=True)
 
 
+def _check_video_arguments(out: str | os.PathLike, fps: float, max_steps: int | None,
+                           episodes: int | None) -> Path:
+    """The checked output path of :func:`record_episode`; ``ValueError`` / ``OSError`` /
+    ``ImportError`` for arguments it cannot record with."""
+    path = check_output_path(out, VIDEO_SUFFIXES)
+    if not (isinstance(fps, (int, float)) and math.isfinite(fps) and fps > 0):
+        raise ValueError(f"fps={fps!r}: must be a positive number")
+    if max_steps is not None and (not isinstance(max_steps, (int, np.integer)) or max_steps < 0):
+        raise ValueError(f"max_steps={max_steps!r}: must be None or an integer >= 0")
+    if episodes is None and max_steps is None:
+        raise ValueError("episodes=None records until max_steps: give max_steps")
+    if episodes is not None and (not isinstance(episodes, (int, np.integer)) or episodes < 1):
+        raise ValueError(f"episodes={episodes!r}: must be None or an integer >= 1")
+    if path.suffix.lower() == ".mp4":
+        try:
+            import imageio_ffmpeg
+
+            imageio_ffmpeg.get_ffmpeg_exe()
+        except (ImportError, RuntimeError) as error:
+            raise ImportError(f"writing {path} needs imageio-ffmpeg: pip install imageio-ffmpeg "
+                              f"({error})") from error
+    return path
+
+
 def record_episode(policy: Any, config: SwarmConfig, seed: int, backend: str = "numpy",
                    out: str | os.PathLike = "run.gif", fps: float = 10, progress: bool = True,
                    max_steps: int | None = None, size: int = 480,
-                   world_kwargs: dict[str, Any] | None = None) -> dict[str, Any]:
+                   world_kwargs: dict[str, Any] | None = None, labels: bool = True,
+                   episodes: int | None = 1) -> dict[str, Any]:
     """Run ``policy`` on scenario ``seed`` and write every step as a frame of a GIF or MP4.
 
     Parameters
@@ -122,7 +152,7 @@ def record_episode(policy: Any, config: SwarmConfig, seed: int, backend: str = "
     config
         The scenario's :class:`SwarmConfig`.
     seed
-        Scenario seed.
+        Scenario seed (further episodes: ``seed + 1``, ``seed + 2`` ...).
     backend
         ``"numpy"``: the numpy world drawn by the numpy raster; ``"pybullet"``: the PyBullet
         world drawn by PyBullet's TinyRenderer.
@@ -132,61 +162,76 @@ def record_episode(policy: Any, config: SwarmConfig, seed: int, backend: str = "
     fps
         Frames (decision steps) per second of the video.
     progress
-        Show a progress bar.
+        Show progress (a bar on a terminal, plain lines elsewhere).
     max_steps
-        Stop after this many steps (default: the end of the episode).
+        Stop after this many steps in all (default: at the end of the episodes).
     size
-        Frame side in px for the numpy raster (the PyBullet world has its own ``image_size``).
+        Side of the field in px for the numpy raster (the PyBullet world has its own
+        ``image_size``).
     world_kwargs
         Keywords of :class:`~sb3_swarm.envs.pybullet_world.PyBulletSwarmWorld`
         (``accel_limit``, ``collisions``, ``physics_hz`` ...).
+    labels
+        Frame the field with a title (method, scale, scenario), a status line (step, utility
+        so far, robots bound) and a legend; ``False``: the bare field.
+    episodes
+        Episodes to record one after the other (``None``: until ``max_steps``).
 
     Returns
     -------
     dict
-        ``path``, ``frames``, ``steps``, ``utility``, ``bound_rate``.
+        ``path``, ``frames``, ``steps`` (in all), ``utility`` and ``bound_rate`` (of the last
+        episode), ``episodes`` (``seed``, ``steps``, ``utility``, ``bound_rate`` of each).
 
     Raises
     ------
     ValueError
-        Bad backend, file suffix, fps or max_steps, before anything runs.
+        Bad backend, file suffix, fps, max_steps or episodes, before anything runs.
     OSError
         ``out`` cannot be written, before anything runs.
     """
     check_backend(backend)
-    path = check_output_path(out, VIDEO_SUFFIXES)
-    if not (isinstance(fps, (int, float)) and math.isfinite(fps) and fps > 0):
-        raise ValueError(f"fps={fps!r}: must be a positive number")
-    if max_steps is not None and (not isinstance(max_steps, (int, np.integer)) or max_steps < 0):
-        raise ValueError(f"max_steps={max_steps!r}: must be None or an integer >= 0")
-    if path.suffix.lower() == ".mp4":
-        try:
-            import imageio_ffmpeg
-
-            imageio_ffmpeg.get_ffmpeg_exe()
-        except (ImportError, RuntimeError) as error:
-            raise ImportError(f"writing {path} needs imageio-ffmpeg: pip install imageio-ffmpeg "
-                              f"({error})") from error
-    policy, run_config, _ = resolve_policy(policy, config)
+    path = _check_video_arguments(out, fps, max_steps, episodes)
+    policy, run_config, name = resolve_policy(policy, config)
     world = make_world(run_config, backend, **(world_kwargs or {}))
-    writer = None
-    try:
-        world.reset(seed)
-        policy.reset(seed)
-        writer = _VideoWriter(path, fps)
-        writer.append(render_world(world, size))
-        limit = run_config.max_cycles if max_steps is None else min(max_steps, run_config.max_cycles)
-        bar = None
-        if progress:
-            from tqdm import tqdm
+    title = method_title(name, config)
+    cycles = run_config.max_cycles
+    budget = (episodes or 1) * cycles if max_steps is None else max_steps
+    writer = bar = None
+    done: list[dict[str, Any]] = []
 
-            bar = tqdm(total=limit, desc=f"recording {path.name}", unit="step")
-        while not world.done and world.step_count < limit:
-            obs = world.observe() if policy.needs_obs else None
-            world.step(policy.act(world, obs))
-            writer.append(render_world(world, size))
-            if bar is not None:
-                bar.update(1)
+    def frame(scenario: int) -> np.ndarray:
+        picture = render_world(world, size)
+        if not labels:
+            return picture
+        status = status_line(world.snapshot(), cycles, run_config.field_size)
+        return labelled_frame(picture, f"{title}, scenario {scenario}", status,
+                              physics=hasattr(world, "render_rgb"), n_tasks=run_config.n_tasks)
+
+    try:
+        writer = _VideoWriter(path, fps)
+        if progress:
+            from sb3_swarm.evaluation.progress import Progress
+
+            bar = Progress(budget, f"[render] {path.name}: steps", unit="step")
+        steps = 0
+        while episodes is None or len(done) < episodes:
+            scenario = int(seed) + len(done)
+            world.reset(scenario)
+            policy.reset(scenario)
+            writer.append(frame(scenario))
+            while not world.done and steps < budget:
+                obs = world.observe() if policy.needs_obs else None
+                world.step(policy.act(world, obs))
+                writer.append(frame(scenario))
+                steps += 1
+                if bar is not None:
+                    bar.update()
+            done.append({"seed": scenario, "steps": world.step_count,
+                         "utility": float(world.utility().sum()),
+                         "bound_rate": float(world.robot_bound.mean())})
+            if steps >= budget:
+                break
         if bar is not None:
             bar.close()
         writer.finish()
@@ -197,5 +242,5 @@ def record_episode(policy: Any, config: SwarmConfig, seed: int, backend: str = "
     finally:
         if hasattr(world, "close"):
             world.close()
-    return {"path": path, "frames": writer.frames, "steps": world.step_count,
-            "utility": float(world.utility().sum()), "bound_rate": float(world.robot_bound.mean())}
+    return {"path": path, "frames": writer.frames, "steps": steps, "utility": done[-1]["utility"],
+            "bound_rate": done[-1]["bound_rate"], "episodes": done}
