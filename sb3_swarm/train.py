@@ -5,15 +5,7 @@ It takes the zoo's ``train.py`` flags (``--algo``, ``--env``, ``-conf``, ``-n``,
 this project's algorithms with the zoo and drives
 :class:`~sb3_swarm.zoo.SwarmExperimentManager`. ``--resume RUN_DIR`` continues a run from
 its latest checkpoint. Units as in SB3: ``-n``, ``--eval-freq``, ``--save-freq`` count
-timesteps = robot transitions.
-
-Examples::
-
-    sb3-swarm train --algo lia_maddpg --env N60-M10 --conf zoo_configs/lia_maddpg.yml \\
-        --seed 0 -n 200000 -f logs/ -tb logs/tb -P
-    sb3-swarm train --resume logs/lia_maddpg/N60-M10_1
-    sb3-swarm train --algo lia_maddpg --env N30-M5 --conf zoo_configs/lia_maddpg.yml \\
-        -optimize --n-trials 20 -n 30000 --no-optim-plots
+timesteps = robot transitions. :data:`DESCRIPTION` (its ``--help``) has examples.
 """
 
 from __future__ import annotations
@@ -24,19 +16,32 @@ import uuid
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, NoReturn
+from typing import Any
 
 import numpy as np
 import yaml
 
+from sb3_swarm.argparsing import OneLineParser
+
 PROG = "sb3-swarm train"
+DESCRIPTION = """\
+Train any of sb3-swarm's algorithms (or SB3's dqn, ddpg, ppo) on a swarm scale, with the RL
+Zoo's yaml hyperparameters and flags. Timesteps count robot transitions (one step of an
+N-robot swarm is N of them), as SB3 counts them. Every --eval-freq timesteps, and once at the
+end, the model is validated on validation scenarios (seeds from 90000; the held-out test
+scenarios start at 100000) against the greedy heuristic, and best_model.zip keeps the best;
+Ctrl-C writes a checkpoint that --resume continues. The run folder is LOG_FOLDER/ALGO/ENV_ID
+(e.g. logs/lia_maddpg/N60-M10_1), with the final model ENV.zip, best_model.zip,
+evaluations.npz, the Monitor CSV and config.yml.
 
-
-class _OneLineParser(argparse.ArgumentParser):
-    """An ArgumentParser whose errors are one line on stderr (exit status 2)."""
-
-    def error(self, message: str) -> NoReturn:
-        self.exit(2, f"{self.prog}: error: {message} (see --help)\n")
+examples:
+  sb3-swarm train --algo lia_maddpg --env N60-M10 --conf zoo_configs/lia_maddpg.yml \\
+      --seed 0 -n 200000 -f logs/ -tb logs/tb -P
+  sb3-swarm train --resume logs/lia_maddpg/N60-M10_1
+  sb3-swarm train --algo lia_maddpg --env N30-M5 --conf zoo_configs/lia_maddpg.yml \\
+      -optimize --n-trials 20 -n 30000 --no-optim-plots
+  sb3-swarm enjoy --algo lia_maddpg --env N60-M10 -f logs/     # watch the latest run
+"""
 
 
 class _StoreDict(argparse.Action):
@@ -64,55 +69,77 @@ class _StoreDict(argparse.Action):
 
 def build_parser() -> argparse.ArgumentParser:
     """The launcher's flags: rl_zoo3's ``train.py`` ones that apply, plus ``--resume``."""
-    p = _OneLineParser(prog=PROG, description=__doc__,
-                       formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--algo", default=None, help="algorithm (lia_maddpg, maddpg, dqn, ddpg, ppo, ...)")
-    p.add_argument("--env", default=None, help="swarm preset or N<robots>-M<tasks>, e.g. N60-M10")
+    p = OneLineParser(prog=PROG, description=DESCRIPTION)
+    p.add_argument("--algo", default=None,
+                   help="algorithm: lia_maddpg, maddpg, mappo, lia_mappo, qmix, linda_qmix, maac, "
+                        "lia_maac, dqn, ddpg, ppo (required, unless --resume)")
+    p.add_argument("--env", default=None, help="swarm scale: a preset (N30-M5, N60-M10, N90-M10, "
+                   "N100-M8, N300-M10) or any N<robots>-M<tasks> (required, unless --resume)")
     p.add_argument("-conf", "--conf", "--conf-file", dest="conf_file", default=None,
-                   help="yaml hyperparameter file, e.g. zoo_configs/lia_maddpg.yml")
+                   help="yaml hyperparameter file, e.g. zoo_configs/lia_maddpg.yml (required, "
+                        "unless --resume)")
     p.add_argument("--resume", default=None, metavar="DIR",
-                   help="continue the run in DIR (a run folder or one of its checkpoints)")
+                   help="continue the run in DIR (a run folder or one of its checkpoints) with its "
+                        "own hyperparameters (default: a new run)")
     p.add_argument("-n", "--n-timesteps", type=int, default=-1,
-                   help="total timesteps (robot transitions), overriding the yaml")
-    p.add_argument("--seed", type=int, default=-1, help="random seed (-1: draw one)")
+                   help="total timesteps (robot transitions); -1: the yaml's n_timesteps")
+    p.add_argument("--seed", type=int, default=-1, help="random seed; -1: draw one")
     p.add_argument("-f", "--log-folder", default="logs", help="log folder")
-    p.add_argument("-tb", "--tensorboard-log", default="", help="tensorboard log folder")
-    p.add_argument("-P", "--progress", action="store_true", help="show SB3's progress bar")
-    p.add_argument("-i", "--trained-agent", default="", help="zip of a model to continue training "
-                   "(restarts the timestep count; see --resume)")
+    p.add_argument("-tb", "--tensorboard-log", default="",
+                   help="tensorboard log folder (default: no tensorboard)")
+    p.add_argument("-P", "--progress", action="store_true",
+                   help="show progress: a bar on a terminal, a plain line every 10 %% in a log "
+                        "(default: off)")
+    p.add_argument("-i", "--trained-agent", default="",
+                   help="zip of a model to continue training; restarts the timestep count, see "
+                        "--resume (default: a new model)")
     p.add_argument("--eval-freq", type=int, default=25_000,
-                   help="validate every N timesteps (robot transitions; <= 0: never)")
+                   help="validate every N timesteps (robot transitions) and at the end; <= 0: never")
     p.add_argument("--eval-episodes", type=int, default=5,
                    help="validation scenarios (seeds from 90000)")
     p.add_argument("--save-freq", type=int, default=-1,
-                   help="write an atomic checkpoint every N timesteps (<= 0: only on Ctrl-C)")
+                   help="write an atomic checkpoint every N timesteps; <= 0: only on Ctrl-C")
     p.add_argument("--save-replay-buffer", action="store_true",
-                   help="save the replay buffer beside the final model")
-    p.add_argument("--log-interval", type=int, default=-1, help="SB3 log interval (-1: default)")
-    p.add_argument("--num-threads", type=int, default=-1, help="torch threads (-1: default)")
+                   help="save the replay buffer beside the final model (default: off)")
+    p.add_argument("--log-interval", type=int, default=-1,
+                   help="SB3's log interval; -1: the algorithm's default")
+    p.add_argument("--num-threads", type=int, default=-1,
+                   help="torch threads; -1: torch's default (1 is fastest for these small networks)")
     p.add_argument("--device", default="auto", help="torch device")
-    p.add_argument("--verbose", type=int, default=1, help="0 quiet, 1 info")
-    p.add_argument("-uuid", "--uuid", action="store_true", help="unique run folder name")
-    p.add_argument("--env-kwargs", nargs="+", action=_StoreDict,
-                   help="SwarmConfig overrides key:value (e.g. reward_mode:utility max_cycles:100)")
-    p.add_argument("--eval-env-kwargs", nargs="+", action=_StoreDict,
-                   help="SwarmConfig overrides of the validation scenarios")
-    p.add_argument("-params", "--hyperparams", nargs="+", action=_StoreDict,
-                   help="hyperparameter overrides key:value (e.g. learning_starts:1000)")
+    p.add_argument("--verbose", type=int, default=1, help="0: quiet, 1: info")
+    p.add_argument("-uuid", "--uuid", action="store_true",
+                   help="add a unique id to the run folder's name (default: off)")
+    p.add_argument("--env-kwargs", nargs="+", action=_StoreDict, metavar="KEY:VALUE",
+                   help="SwarmConfig overrides of the yaml's env_kwargs, e.g. reward_mode:utility "
+                        "max_cycles:100 (default: the yaml's)")
+    p.add_argument("--eval-env-kwargs", nargs="+", action=_StoreDict, metavar="KEY:VALUE",
+                   help="SwarmConfig overrides of the validation scenarios (default: --env-kwargs)")
+    p.add_argument("-params", "--hyperparams", nargs="+", action=_StoreDict, metavar="KEY:VALUE",
+                   help="hyperparameter overrides, e.g. learning_starts:1000 (default: the yaml's)")
     opt = p.add_argument_group("hyperparameter optimization (Optuna, scored by validation NATU)")
-    opt.add_argument("-optimize", "--optimize-hyperparameters", action="store_true")
-    opt.add_argument("--n-trials", type=int, default=500)
-    opt.add_argument("--max-total-trials", type=int, default=None)
-    opt.add_argument("--n-jobs", type=int, default=1)
-    opt.add_argument("--sampler", default="tpe", choices=["random", "tpe", "auto"])
-    opt.add_argument("--pruner", default="median", choices=["halving", "median", "none"])
-    opt.add_argument("--n-startup-trials", type=int, default=10)
-    opt.add_argument("--n-evaluations", type=int, default=None)
-    opt.add_argument("--storage", default=None)
-    opt.add_argument("--study-name", default=None)
-    opt.add_argument("--trial-id", type=int, default=None)
-    opt.add_argument("--optimization-log-path", default=None)
-    opt.add_argument("--no-optim-plots", action="store_true")
+    opt.add_argument("-optimize", "--optimize-hyperparameters", action="store_true",
+                     help="tune the hyperparameters instead of training once (default: off)")
+    opt.add_argument("--n-trials", type=int, default=500, help="trials to run")
+    opt.add_argument("--max-total-trials", type=int, default=None,
+                     help="stop once the study has this many trials (default: no limit)")
+    opt.add_argument("--n-jobs", type=int, default=1, help="trials run in parallel")
+    opt.add_argument("--sampler", default="tpe", choices=["random", "tpe", "auto"],
+                     help="Optuna sampler")
+    opt.add_argument("--pruner", default="median", choices=["halving", "median", "none"],
+                     help="Optuna pruner")
+    opt.add_argument("--n-startup-trials", type=int, default=10,
+                     help="trials before the sampler and pruner start deciding")
+    opt.add_argument("--n-evaluations", type=int, default=None,
+                     help="validations per trial (default: the zoo's)")
+    opt.add_argument("--storage", default=None,
+                     help="Optuna storage URL, e.g. sqlite:///study.db (default: in memory)")
+    opt.add_argument("--study-name", default=None, help="study name (default: Optuna's)")
+    opt.add_argument("--trial-id", type=int, default=None,
+                     help="id of a trial to re-run from the study (default: none)")
+    opt.add_argument("--optimization-log-path", default=None,
+                     help="folder for each trial's evaluations and best model (default: none)")
+    opt.add_argument("--no-optim-plots", action="store_true",
+                     help="no Optuna plots at the end (default: plots)")
     return p
 
 
@@ -210,6 +237,29 @@ def train(argv: Sequence[str] | None = None) -> TrainResult:
     return TrainResult(Path(manager.save_path), model_path, manager.interrupted, manager, model)
 
 
+def print_outcome(result: TrainResult) -> None:
+    """Where the final and the best model are, how good the best was, and what to run next."""
+    if result.save_path is None or result.interrupted:
+        return
+    manager = result.manager
+    print(f"Final model: {result.model_path}")
+    best = result.save_path / "best_model.zip"
+    callback = manager.eval_callback
+    if best.is_file() and callback is not None and callback.evaluations["natu"]:
+        natu = callback.evaluations["natu"]
+        k = int(np.argmax(natu))
+        print(f"Best model:  {best} (validation NATU {natu[k]:.3f} at "
+              f"{int(callback.evaluations['timesteps'][k])} timesteps; greedy "
+              f"{callback.evaluations['natu_greedy'][k]:.3f})")
+    else:
+        print("Best model:  none (no validation: --eval-freq <= 0)")
+        best = result.model_path
+    env, folder = manager.env_name.gym_id, Path(manager.log_folder)
+    print(f"Next: sb3-swarm evaluate --env {env} --methods {best} {best}+pi --scenarios 100\n"
+          f"      sb3-swarm enjoy --algo {manager.algo} --env {env} -f {folder}"
+          f"{' --load-best' if best.name == 'best_model.zip' else ''}")
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Command-line entry: 0 on success, 130 after Ctrl-C (a checkpoint was written),
     2 with one line on stderr for any error."""
@@ -229,6 +279,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             PermissionError) as error:
         print(f"{PROG}: error: {error}", file=sys.stderr)
         return 2
+    print_outcome(result)
     return 130 if result.interrupted else 0
 
 

@@ -97,8 +97,10 @@ def test_each_yaml_trains_through_the_launcher(tmp_path, algo):
         assert result.model.critic_input == "joint"
     assert (result.save_path / TINY / "config.yml").is_file()
     with np.load(result.save_path / "evaluations.npz") as data:
-        # eval_freq counts timesteps: every 160 of them = 20 steps of the 8-robot VecEnv
-        np.testing.assert_array_equal(data["timesteps"], [160, 320])
+        # eval_freq counts timesteps: every 160 of them = 20 steps of the 8-robot VecEnv, and
+        # once more at the end if training went past the last of them (PPO's whole rollouts)
+        done = result.model.num_timesteps
+        np.testing.assert_array_equal(data["timesteps"], [160, 320] + ([done] if done > 320 else []))
         assert np.all(np.isfinite(data["natu_greedy"]))
     # the zip evaluates through the command line
     rc = cli_main(["evaluate", "--env", TINY, "--env-kwargs", "max_cycles:20", "--methods",
@@ -307,3 +309,37 @@ def test_validation_seeds_never_reach_the_held_out_ones():
         SwarmEvalCallback(config, n_scenarios=2, first_seed=99_999)
     with pytest.raises(ValueError, match="90000"):
         SwarmEvalCallback(config, n_scenarios=2, first_seed=0)
+
+
+def test_a_run_shorter_than_eval_freq_has_a_best_model_and_says_where(tmp_path, capsys):
+    argv = tiny_argv(tmp_path, "lia_maddpg", 200)
+    argv[argv.index("--eval-freq") + 1] = "100000"  # never reached: validated once, at the end
+    assert cli_main(["train", *argv, "-P"]) == 0
+    out = capsys.readouterr().out
+    run = tmp_path / "logs" / "lia_maddpg" / f"{TINY}_1"
+    assert (run / "best_model.zip").is_file()
+    with np.load(run / "evaluations.npz") as data:
+        np.testing.assert_array_equal(data["timesteps"], [200])
+    assert f"Final model: {run / f'{TINY}.zip'}" in out
+    assert f"Best model:  {run / 'best_model.zip'} (validation NATU" in out
+    assert f"sb3-swarm enjoy --algo lia_maddpg --env {TINY} -f {tmp_path / 'logs'} --load-best" in out
+    # -P in a log (captured output is not a terminal): a plain line every tenth of the budget
+    lines = [line for line in out.splitlines() if line.startswith("[train] timesteps ")]
+    assert 5 <= len(lines) <= 10 and lines[-1].startswith("[train] timesteps 200/200 (100 %)")
+
+
+def test_the_monitor_csv_has_one_row_per_swarm_episode(tmp_path):
+    from stable_baselines3.common.monitor import load_results
+
+    result = train(tiny_argv(tmp_path, "lia_maddpg", 480, None, "n_envs:2"))  # 2 copies x 8 robots
+    frame = load_results(str(result.save_path))
+    with open(next(result.save_path.glob("*.monitor.csv"))) as handle:
+        header = json.loads(handle.readline().lstrip("#"))
+    assert header["env_id"] == TINY
+    # 480 timesteps = 30 steps of 2 copies; episodes of at most max_cycles=20 steps
+    assert len(frame) >= 2 and (frame["l"] <= 20).all()
+    assert (frame["timesteps"] == 8 * frame["l"]).all()
+    assert frame["timesteps"].sum() <= result.model.num_timesteps
+    assert np.isfinite(frame["utility"]).all() and frame["bound_rate"].between(0, 1).all()
+    # the swarm's return is its robots' returns summed: about phi1 x utility (phi3 = 0)
+    np.testing.assert_allclose(frame["r"], 10 * frame["utility"], rtol=0.05, atol=0.5)

@@ -11,12 +11,19 @@ from sb3_swarm.zoo.algorithms import (
     register_with_zoo,
     sample_lia_maddpg_params,
 )
-from sb3_swarm.zoo.callbacks import SwarmCheckpointCallback, SwarmEvalCallback, TrialSwarmEvalCallback
+from sb3_swarm.zoo.callbacks import (
+    SwarmCheckpointCallback,
+    SwarmEvalCallback,
+    TrainingProgressCallback,
+    TrialSwarmEvalCallback,
+)
 from sb3_swarm.zoo.checkpoint import Checkpoint, CheckpointError, read_checkpoint, write_checkpoint
 from sb3_swarm.zoo.exp_manager import SwarmExperimentManager, TrainError
+from sb3_swarm.zoo.monitor import SwarmVecMonitor
 
 __all__ = [
     "ZOO_ALGORITHMS", "Checkpoint", "CheckpointError", "SwarmCheckpointCallback", "SwarmEvalCallback",
-    "SwarmExperimentManager", "TrainError", "TrialSwarmEvalCallback", "ZooAlgorithm", "read_checkpoint",
+    "SwarmExperimentManager", "SwarmVecMonitor", "TrainError", "TrainingProgressCallback",
+    "TrialSwarmEvalCallback", "ZooAlgorithm", "read_checkpoint",
     "register_algorithm", "register_with_zoo", "sample_lia_maddpg_params", "write_checkpoint",
 ]

@@ -1,4 +1,4 @@
-"""Callbacks of the swarm launcher: validation NATU against greedy, and atomic checkpoints."""
+"""Callbacks of the swarm launcher: validation NATU against greedy, atomic checkpoints, progress."""
 
 from __future__ import annotations
 
@@ -14,6 +14,7 @@ from sb3_swarm.envs.config import SwarmConfig
 from sb3_swarm.envs.world import SwarmWorld
 from sb3_swarm.evaluation import HELD_OUT_FIRST_SEED, VALIDATION_FIRST_SEED, ModelPolicy
 from sb3_swarm.evaluation.evaluate import run_episode, scenario_bounds
+from sb3_swarm.evaluation.progress import Progress
 from sb3_swarm.heuristics import GreedyPolicy
 from sb3_swarm.zoo.checkpoint import atomic_save, atomic_save_model
 
@@ -42,7 +43,8 @@ class SwarmEvalCallback(EventCallback):
     ``eval/utility``, ``eval/natc``, ``eval/bound_rate`` and the greedy baseline's
     ``eval/natu_greedy`` to the SB3 logger (so to tensorboard), keeps every evaluation in
     ``log_path/evaluations.npz`` and saves ``best_model.zip`` (atomically) whenever the mean
-    NATU improves.
+    NATU improves. The model is validated once more when training ends (unless it just was),
+    so a ``best_model.zip`` always exists.
 
     Parameters
     ----------
@@ -204,6 +206,13 @@ class SwarmEvalCallback(EventCallback):
             self._next_eval = (self._timesteps() // self.eval_freq + 1) * self.eval_freq
         return True
 
+    def _on_training_end(self) -> None:
+        """Validate the final model too (unless that was just done): a run shorter than
+        ``eval_freq`` still gets its ``best_model.zip``."""
+        done = self.evaluations["timesteps"]
+        if self.eval_freq > 0 and (not done or done[-1] < self._timesteps()):
+            self.evaluate()
+
 
 class TrialSwarmEvalCallback(SwarmEvalCallback):
     """:class:`SwarmEvalCallback` that reports each validation NATU to an Optuna trial and
@@ -225,6 +234,10 @@ class TrialSwarmEvalCallback(SwarmEvalCallback):
                 self.is_pruned = True
                 return False
         return True
+
+    def _on_training_end(self) -> None:
+        if not self.is_pruned:
+            super()._on_training_end()
 
 
 class SwarmCheckpointCallback(BaseCallback):
@@ -251,3 +264,45 @@ class SwarmCheckpointCallback(BaseCallback):
                 print(f"Saved checkpoint at {self.model.num_timesteps} timesteps: {path}")
             self._next_save = (self.model.num_timesteps // self.save_freq + 1) * self.save_freq
         return True
+
+
+class TrainingProgressCallback(BaseCallback):
+    """Training progress in timesteps: a bar on a terminal, plain lines in a log or a notebook
+    (:class:`~sb3_swarm.evaluation.progress.Progress`), with the latest validation NATU.
+
+    Parameters
+    ----------
+    eval_callback
+        Where the validation NATU comes from (``None``: not shown).
+    bar
+        ``True`` / ``False`` force a bar / plain lines; ``None``: a bar only on a terminal.
+    """
+
+    def __init__(self, eval_callback: SwarmEvalCallback | None = None, bar: bool | None = None) -> None:
+        super().__init__()
+        self.eval_callback = eval_callback
+        self.bar = bar
+        self.progress: Progress | None = None
+        self._seen = 0
+
+    def _on_training_start(self) -> None:
+        total = int(self.locals["total_timesteps"]) - int(self.model.num_timesteps)
+        self.progress = Progress(total, "[train] timesteps", unit="timestep", bar=self.bar)
+        self._seen = int(self.model.num_timesteps)
+
+    def _note(self) -> str | None:
+        evaluations = self.eval_callback.evaluations if self.eval_callback is not None else None
+        if not evaluations or not evaluations["natu"]:
+            return None
+        return (f"validation NATU {evaluations['natu'][-1]:.3f} "
+                f"(greedy {evaluations['natu_greedy'][-1]:.3f})")
+
+    def _on_step(self) -> bool:
+        now = int(self.model.num_timesteps)
+        self.progress.update(now - self._seen, self._note())
+        self._seen = now
+        return True
+
+    def _on_training_end(self) -> None:
+        if self.progress is not None:
+            self.progress.close()

@@ -11,6 +11,9 @@ for a non-gymnasium multi-robot env:
   against greedy, ``best_model.zip`` by NATU), and ``eval_freq`` / ``save_freq`` are
   timesteps = robot transitions (the zoo divides them by its ``n_envs``, the number of
   copies; the swarm VecEnv has ``copies * N`` sub-envs);
+- its Monitor CSV has one row per swarm episode with the scale as env id
+  (:class:`~sb3_swarm.zoo.monitor.SwarmVecMonitor`); ``-P`` shows progress as a bar on a
+  terminal and as plain lines in a log;
 - checkpoints are atomic and carry the replay buffer; Ctrl-C (or SIGTERM) writes one and
   :meth:`learn` reports it; ``resume`` continues one;
 - every saved zip carries ``model.swarm_metadata``;
@@ -35,15 +38,19 @@ from rl_zoo3.exp_manager import ExperimentManager
 from rl_zoo3.hyperparams_opt import HYPERPARAMS_SAMPLER
 from rl_zoo3.utils import ALGOS, get_callback_list
 from stable_baselines3.common.base_class import BaseAlgorithm
-from stable_baselines3.common.callbacks import ProgressBarCallback
 from stable_baselines3.common.save_util import load_from_pkl
-from stable_baselines3.common.vec_env import VecEnv, VecFrameStack, VecMonitor, VecNormalize
+from stable_baselines3.common.vec_env import VecEnv, VecFrameStack, VecNormalize
 
 from sb3_swarm.common.metadata import make_metadata
 from sb3_swarm.envs.config import ConfigError, SwarmConfig, make_config, parse_preset
 from sb3_swarm.envs.vec_env import make_swarm_vec_env
 from sb3_swarm.zoo.algorithms import ZOO_ALGORITHMS, hyperparameter_keys
-from sb3_swarm.zoo.callbacks import SwarmCheckpointCallback, SwarmEvalCallback, TrialSwarmEvalCallback
+from sb3_swarm.zoo.callbacks import (
+    SwarmCheckpointCallback,
+    SwarmEvalCallback,
+    TrainingProgressCallback,
+    TrialSwarmEvalCallback,
+)
 from sb3_swarm.zoo.checkpoint import (
     LAST_OBS,
     REPLAY_BUFFER,
@@ -54,6 +61,7 @@ from sb3_swarm.zoo.checkpoint import (
     atomic_save_model,
     write_checkpoint,
 )
+from sb3_swarm.zoo.monitor import SwarmVecMonitor
 
 #: Launcher settings stored in a checkpoint and reused by ``--resume`` (see sb3_swarm.train).
 RESUMED_ARGS = ("eval_freq", "eval_episodes", "save_freq", "tensorboard_log", "log_interval",
@@ -291,7 +299,8 @@ class SwarmExperimentManager(ExperimentManager):
             os.makedirs(log_dir, exist_ok=True)
             filename = os.path.join(log_dir, str(self._monitor_start))
         info_keywords = tuple(self.monitor_kwargs.get("info_keywords", ()))
-        env: VecEnv = VecMonitor(venv, filename=filename, info_keywords=info_keywords)
+        env: VecEnv = SwarmVecMonitor(venv, filename=filename, env_id=str(self.env_name.gym_id),
+                                      info_keywords=info_keywords)
         if self.vec_env_wrapper is not None:
             env = self.vec_env_wrapper(env)
         env = self._maybe_normalize(env, eval_env)
@@ -310,8 +319,9 @@ class SwarmExperimentManager(ExperimentManager):
 
     # ------------------------------------------------------------------ callbacks
     def create_callbacks(self) -> None:
-        if self.show_progress:
-            self.callbacks.append(ProgressBarCallback())
+        progress = TrainingProgressCallback() if self.show_progress else None
+        if progress is not None:
+            self.callbacks.append(progress)
         if self.save_freq > 0:
             self.callbacks.append(SwarmCheckpointCallback(self.save_freq, self.save_checkpoint,
                                                           verbose=self.verbose))
@@ -324,6 +334,8 @@ class SwarmExperimentManager(ExperimentManager):
                 callback_on_new_best=SaveVecNormalizeCallback(save_freq=1, save_path=self.params_path),
                 resume=self.resume is not None, verbose=self.verbose)
             self.callbacks.append(self.eval_callback)
+            if progress is not None:
+                progress.eval_callback = self.eval_callback
 
     # ------------------------------------------------------------------ models
     def attach_metadata(self, model: BaseAlgorithm) -> BaseAlgorithm:
@@ -408,7 +420,7 @@ class SwarmExperimentManager(ExperimentManager):
         except KeyboardInterrupt:
             self.interrupted = True
             for callback in self.callbacks:  # close a progress bar before printing
-                if isinstance(callback, ProgressBarCallback) and hasattr(callback, "pbar"):
+                if isinstance(callback, TrainingProgressCallback):
                     callback.on_training_end()
             path = self.save_checkpoint(model)
             print(f"Interrupted at {model.num_timesteps} timesteps: checkpoint (model and replay "
@@ -458,9 +470,7 @@ class SwarmExperimentManager(ExperimentManager):
                                           best_model_save_path=path, log_path=path, verbose=0)
         callbacks = [*get_callback_list({"callback": self.specified_callbacks}), callback]
         try:
-            model.learn(self.n_timesteps, callback=callbacks)
-            if not callback.evaluations["natu"]:
-                callback.evaluate()
+            model.learn(self.n_timesteps, callback=callbacks)  # validated at the end, too
         except (AssertionError, ValueError) as error:
             print(f"trial {trial.number} pruned: {error}")
             raise optuna.exceptions.TrialPruned() from error
