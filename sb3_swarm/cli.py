@@ -1,4 +1,5 @@
-"""The ``sb3-swarm`` command line (DESIGN §7)."""
+"""The ``sb3-swarm`` command line: quickstart, train, enjoy, evaluate, render, sweep, report,
+benchmark."""
 
 from __future__ import annotations
 
@@ -8,6 +9,7 @@ from collections.abc import Callable, Sequence
 
 import yaml
 
+from sb3_swarm.argparsing import OneLineParser
 from sb3_swarm.envs.config import ConfigError, make_config
 
 
@@ -27,18 +29,19 @@ def _parse_env_kwargs(items: Sequence[str] | None) -> dict:
 
 def cmd_evaluate(args: argparse.Namespace) -> None:
     from sb3_swarm.evaluation import evaluate_methods, markdown_table, write_results
+    from sb3_swarm.evaluation.report import LEGEND
 
     config = make_config(preset=args.env, **_parse_env_kwargs(args.env_kwargs))
     if args.scenarios < 1:
         raise CommandError(f"--scenarios must be >= 1, got {args.scenarios}")
-    rows, summary = evaluate_methods(args.methods, config, n_scenarios=args.scenarios,
-                                     first_seed=args.first_seed, progress=args.progress,
-                                     backend=args.backend, world_kwargs=_world_kwargs(args))
     physics = f", backend {args.backend}" + (f" {_world_kwargs(args)}" if args.backend == "pybullet"
                                              else "")
     title = f"{args.env}: {args.scenarios} scenarios from seed {args.first_seed}{physics}"
-    table = markdown_table(summary)
-    print(f"{title}\n\n{table}")
+    print(f"[evaluate] {title}; {len(args.methods)} methods: {' '.join(args.methods)}", flush=True)
+    rows, summary = evaluate_methods(args.methods, config, n_scenarios=args.scenarios,
+                                     first_seed=args.first_seed, progress=not args.no_progress,
+                                     backend=args.backend, world_kwargs=_world_kwargs(args))
+    print(f"\n{title}\n\n{markdown_table(summary)}\n{LEGEND}")
     if args.out:
         write_results(args.out, rows, summary, title)
         print(f"wrote {args.out}/scenarios.csv, summary.csv, summary.md")
@@ -84,27 +87,17 @@ def cmd_benchmark(args: argparse.Namespace) -> None:
         physics_benchmark()
 
 
-def cmd_train(args: argparse.Namespace) -> int:
-    from sb3_swarm.train import main as train_main
-
-    return train_main(args.args)
-
-
-def cmd_quickstart(args: argparse.Namespace) -> int:
-    from sb3_swarm.quickstart import main as quickstart_main
-
-    return quickstart_main(args.args)
-
-
 def cmd_sweep(args: argparse.Namespace) -> None:
     from sb3_swarm.sweep import load_spec, run_sweep
 
     spec = load_spec(args.spec)
     runs_dir = args.runs_dir or f"runs/{spec.name}"
     result = run_sweep(spec, runs_dir, ray_address=args.ray_address, workers=args.workers)
-    if result.failed:
-        raise CommandError(f"{len(result.failed)} run(s) failed ({', '.join(result.failed)}); "
-                           f"run the same command again to redo them")
+    if result.failed or result.unfinished:
+        raise CommandError(f"{len(result.failed)} run(s) failed ({', '.join(result.failed)}), "
+                           f"{len(result.unfinished)} stopped by their wall-clock cap "
+                           f"({', '.join(result.unfinished)}); run the same command again to "
+                           f"redo or resume them")
 
 
 def cmd_report(args: argparse.Namespace) -> None:
@@ -118,81 +111,164 @@ def cmd_report(args: argparse.Namespace) -> None:
     print(f"wrote {args.out}/report.md, tables.tex, plots/")
 
 
-def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="sb3-swarm", description=__doc__)
-    sub = parser.add_subparsers(dest="command", required=True)
+DESCRIPTION = """\
+sb3-swarm: multi-agent reinforcement learning for robot-swarm task allocation, on
+Stable-Baselines3, PettingZoo and the RL Zoo. N robots choose among M moving tasks, each
+with room for ceil(N / M) robots; a method is scored by NATU, its utility over an upper
+bound of the utility in the same scenario (1 = the bound).
 
-    # `train` and `quickstart` parse their own flags (sb3_swarm.train / sb3_swarm.quickstart,
-    # also run as `python -m ...`): a prefix character that never occurs hands every argument,
-    # `--help` included, through unparsed.
-    for name, func, text in (
-            ("quickstart", cmd_quickstart, "train LIA_MADDPG on N30-M5 and report it against the "
-                                           "heuristics (summary.md, plot, GIF)"),
-            ("train", cmd_train, "train any algorithm with rl_zoo3 (yaml hyperparameters, "
-                                 "checkpoints, --resume, -optimize)")):
-        delegated = sub.add_parser(name, help=text, add_help=False, prefix_chars="\x01")
-        delegated.add_argument("args", nargs=argparse.REMAINDER)
-        delegated.set_defaults(func=func)
+first steps:
+  sb3-swarm quickstart --out runs/quickstart      train, evaluate, plot and record (minutes)
+  sb3-swarm evaluate --env N30-M5 --scenarios 20  the heuristics, weakest to strongest
+  sb3-swarm train --algo lia_maddpg --env N30-M5 --conf zoo_configs/lia_maddpg.yml -f logs -P
+  sb3-swarm enjoy --algo lia_maddpg --env N30-M5 -f logs   record the latest run as a GIF
 
-    evaluate = sub.add_parser("evaluate", help="evaluate methods on held-out scenarios")
-    evaluate.add_argument("--env", default="N60-M10", help="preset, e.g. N60-M10")
-    evaluate.add_argument("--env-kwargs", nargs="*", help="SwarmConfig overrides, key:value")
-    evaluate.add_argument("--methods", nargs="+", default=["random", "greedy", "greedy_utility",
-                                                             "oracle"])
-    evaluate.add_argument("--scenarios", type=int, default=100)
-    evaluate.add_argument("--first-seed", type=int, default=100_000)
-    evaluate.add_argument("--out", default=None, help="folder for scenarios.csv / summary.csv")
-    evaluate.add_argument("--progress", action="store_true", help="show a progress bar")
+Run sb3-swarm COMMAND --help for a command's options.
+"""
+ENV_HELP = ("swarm scale: a preset (N30-M5, N60-M10, N90-M10, N100-M8, N300-M10) or any "
+            "N<robots>-M<tasks>")
+KWARGS_HELP = "SwarmConfig overrides, e.g. max_cycles:100 reward_mode:utility (default: none)"
+EVALUATE = """\
+Run methods on the same held-out scenarios (seeds from 100000) and compare them: NATU
+(utility over the scenario's bound U*), NATC (how soon robots bind), DR (share of scenarios
+won) and DR vs greedy. A method is a heuristic (random, greedy, greedy_utility,
+local_auction, cbaa, oracle: the ladder, weakest to strongest; options as cbaa:rounds=3), a
+model zip written by sb3-swarm train, or a plain SB3 zip as algo:path.zip; +pi adds policy
+improvement. greedy is always run: it is the baseline of DR vs greedy.
+
+examples:
+  sb3-swarm evaluate --env N30-M5 --scenarios 20
+  sb3-swarm evaluate --env N300-M10 --methods greedy local_auction oracle \\
+      policies/lia_maddpg-N60-M10.zip+pi --out results/
+"""
+RENDER = """\
+Record one held-out episode of a method as a GIF or MP4: tasks are squares in their binding
+range, robots dots in the colour of their task; each frame says the method, scale, step, the
+utility so far and the robots bound, with a legend.
+"""
+DELEGATED = {  # they parse their own arguments (also run as python -m sb3_swarm.<name>)
+    "quickstart": ("train LIA_MADDPG on N30-M5 and report it against the heuristics "
+                   "(summary.md, learning curve, GIF)", "sb3_swarm.quickstart"),
+    "train": ("train any algorithm with the RL Zoo launcher (yaml hyperparameters, "
+              "checkpoints, --resume, -optimize)", "sb3_swarm.train"),
+    "enjoy": ("watch a trained run as rl_zoo3's enjoy does: record or evaluate its model",
+              "sb3_swarm.enjoy"),
+}
+
+
+def _add_backend_flags(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--backend", default="numpy",
+                        help="numpy (kinematic, fast) or pybullet (physics; needs the sim extra)")
+    parser.add_argument("--accel-limit", type=float, default=None,
+                        help="pybullet: robot acceleration limit in m/s^2 (default: unlimited)")
+    parser.add_argument("--collisions", action="store_true",
+                        help="pybullet: robots collide (default: they pass through each other)")
+
+
+def _add_evaluate(sub) -> None:
+    from sb3_swarm.heuristics import LADDER
+
+    evaluate = sub.add_parser("evaluate", help="compare methods on held-out scenarios",
+                              description=EVALUATE)
+    evaluate.add_argument("--env", default="N60-M10", help=ENV_HELP)
+    evaluate.add_argument("--env-kwargs", nargs="*", metavar="KEY:VALUE", help=KWARGS_HELP)
+    evaluate.add_argument("--methods", nargs="+", default=list(LADDER), metavar="METHOD",
+                          help="methods to compare (default: the heuristic ladder, "
+                               + " ".join(LADDER) + ")")
+    evaluate.add_argument("--scenarios", type=int, default=100, help="scenarios to run")
+    evaluate.add_argument("--first-seed", type=int, default=100_000,
+                          help="seed of the first scenario (100000 on: the held-out suite; "
+                               "90000-99999: validation)")
+    evaluate.add_argument("--out", default=None,
+                          help="folder for scenarios.csv, summary.csv, summary.md (default: "
+                               "print only)")
+    evaluate.add_argument("--no-progress", action="store_true",
+                          help="no progress output (default: a bar on a terminal, lines in a log)")
     _add_backend_flags(evaluate)
+    evaluate.set_defaults(func=cmd_evaluate)
 
-    render = sub.add_parser("render", help="record one episode of a method as a GIF or MP4")
-    render.add_argument("--env", default="N30-M5")
-    render.add_argument("--env-kwargs", nargs="*", help="SwarmConfig overrides, key:value")
-    render.add_argument("--method", default="greedy", help="as in evaluate (model zips too)")
+
+def _add_render(sub) -> None:
+    render = sub.add_parser("render", help="record one episode of a method as a GIF or MP4",
+                            description=RENDER)
+    render.add_argument("--env", default="N30-M5", help=ENV_HELP)
+    render.add_argument("--env-kwargs", nargs="*", metavar="KEY:VALUE", help=KWARGS_HELP)
+    render.add_argument("--method", default="greedy",
+                        help="a heuristic, a model zip or algo:path.zip, optionally +pi")
     render.add_argument("--seed", type=int, default=100_000, help="scenario seed")
-    render.add_argument("--out", default="run.gif", help=".gif or .mp4")
-    render.add_argument("--fps", type=float, default=10)
-    render.add_argument("--no-progress", action="store_true")
+    render.add_argument("--out", default="run.gif", help="file to write, .gif or .mp4")
+    render.add_argument("--fps", type=float, default=10, help="frames (decision steps) per second")
+    render.add_argument("--no-progress", action="store_true",
+                        help="no progress output (default: a bar on a terminal, lines in a log)")
     _add_backend_flags(render)
     render.set_defaults(func=cmd_render)
 
-    sweep = sub.add_parser("sweep", help="train and evaluate a grid of runs on Ray (sweeps/*.yml)")
-    sweep.add_argument("--spec", required=True, help="sweep spec, e.g. sweeps/paper.yml")
-    sweep.add_argument("--runs-dir", default=None, help="run folders (default runs/<spec name>)")
-    sweep.add_argument("--ray-address", default=None, help="Ray cluster address (default: local Ray)")
+
+def _add_sweep_and_report(sub) -> None:
+    sweep = sub.add_parser("sweep", help="train and evaluate a grid of runs on Ray (sweeps/*.yml)",
+                           description="Train and evaluate every run of a sweep spec on Ray, one "
+                                       "CPU each; run it again to continue an interrupted sweep.")
+    sweep.add_argument("--spec", required=True, help="sweep spec, e.g. sweeps/session.yml")
+    sweep.add_argument("--runs-dir", default=None, help="run folders (default: runs/SPEC_NAME)")
+    sweep.add_argument("--ray-address", default=None,
+                       help="Ray cluster address (default: a local Ray)")
     sweep.add_argument("--workers", type=int, default=None,
-                       help="runs at once (local Ray's CPUs; default: all cores)")
+                       help="runs at once on a local Ray (default: every core)")
     sweep.set_defaults(func=cmd_sweep)
 
-    report = sub.add_parser("report", help="Tables I-IV (Markdown, LaTeX) and figures of a sweep's runs")
+    report = sub.add_parser("report", help="Tables I-IV (Markdown, LaTeX) and figures of a sweep",
+                            description="Tables I-IV of the paper over a sweep's runs (mean ± std "
+                                        "and IQM with 95 % bootstrap CIs over training seeds), "
+                                        "as report.md and tables.tex, and figures in plots/.")
     report.add_argument("runs_dir", help="a sweep's runs dir")
     report.add_argument("--out", default="report", help="output folder")
     report.add_argument("--reps", type=int, default=2000, help="bootstrap resamples per CI")
     report.add_argument("--copy-data", action="store_true",
                         help="copy the runs' results (not the models) into OUT/sweep_data and "
-                             "report from the copy, so the report ships with its data")
+                             "report from the copy, so the report ships with its data "
+                             "(default: off)")
     report.set_defaults(func=cmd_report)
 
-    bench = sub.add_parser("benchmark", help="speed benchmarks (see benchmarks/RESULTS.md)")
-    bench.add_argument("which", choices=["env", "train", "physics"])
+
+def build_parser() -> argparse.ArgumentParser:
+    """The ``sb3-swarm`` parser and its subcommands."""
+    parser = OneLineParser(prog="sb3-swarm", description=DESCRIPTION)
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    # A prefix character that never occurs hands every argument, --help included, through
+    # unparsed to the delegated command's own parser.
+    for name, (text, _) in DELEGATED.items():
+        delegated = sub.add_parser(name, help=text, add_help=False, prefix_chars="\x01")
+        delegated.add_argument("args", nargs=argparse.REMAINDER)
+        delegated.set_defaults(func=None)
+    _add_evaluate(sub)
+    _add_render(sub)
+    _add_sweep_and_report(sub)
+    bench = sub.add_parser("benchmark", help="speed benchmarks (see benchmarks/RESULTS.md)",
+                           description="Speed benchmarks: env steps per second (env), gradient "
+                                       "steps per second (train), PyBullet physics (physics).")
+    bench.add_argument("which", choices=["env", "train", "physics"], help="which benchmark")
     bench.set_defaults(func=cmd_benchmark)
-    evaluate.set_defaults(func=cmd_evaluate)
     return parser
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; every failure is one line on stderr and exit status 2."""
     parser = build_parser()
-    args = parser.parse_args(argv)
-    func: Callable[[argparse.Namespace], int | None] = args.func
-    if func in (cmd_train, cmd_quickstart):  # they report their own errors, in one line
-        return func(args)
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as done:  # --help, or a usage error already printed in one line
+        return done.code if isinstance(done.code, int) else 2
+    if args.func is None:  # train, quickstart, enjoy: they report their own errors
+        import importlib
+
+        return importlib.import_module(DELEGATED[args.command][1]).main(args.args)
+    func: Callable[[argparse.Namespace], None] = args.func
     try:
         func(args)
     except KeyboardInterrupt:
         print("sb3-swarm: interrupted", file=sys.stderr)
         return 130
-    except (CommandError, ConfigError, ValueError, FileNotFoundError, OSError) as error:
+    except (CommandError, ConfigError, ValueError, ImportError, OSError) as error:
         print(f"sb3-swarm {args.command}: error: {error}", file=sys.stderr)
         return 2
     return 0

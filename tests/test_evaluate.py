@@ -114,3 +114,51 @@ def test_cli_corrupt_model(tmp_path, capsys):
     bad.write_bytes(b"not a zip")
     assert main(["evaluate", "--env", "N8-M2", "--scenarios", "1", "--methods", str(bad)]) == 2
     assert "not a Stable-Baselines3 model zip" in capsys.readouterr().err
+
+
+@pytest.fixture(scope="module")
+def tiny_model(tmp_path_factory):
+    """An untrained LIA_MADDPG zip of an 8-robot, 2-task swarm (max_tasks 2)."""
+    from sb3_swarm import LIA_MADDPG, make_swarm_vec_env
+
+    path = tmp_path_factory.mktemp("models") / "lia-N8-M2.zip"
+    LIA_MADDPG("MlpPolicy", make_swarm_vec_env(n_robots=8, n_tasks=2, seed=0), seed=0).save(path)
+    return path
+
+
+def test_summary_md_has_a_legend_short_names_the_ladder_and_no_nan(tmp_path, tiny_model, capsys):
+    from sb3_swarm.heuristics import LADDER
+
+    out = tmp_path / "res"
+    methods = ["oracle", f"{tiny_model}+pi", "greedy_utility", "random", str(tiny_model),
+               "cbaa:rounds=2", "local_auction"]
+    assert main(["evaluate", "--env", "N8-M2", "--methods", *methods, "--scenarios", "2",
+                 "--out", str(out), "--no-progress"]) == 0
+    printed = capsys.readouterr().out
+    text = (out / "summary.md").read_text()
+    assert "nan" not in text.lower() and "nan" not in printed.lower()
+    rows = [line.split(" | ")[0].lstrip("| ") for line in text.splitlines()
+            if line.startswith("| ") and not line.startswith("| method")]
+    assert rows == ["random", "greedy", "greedy_utility", "local_auction", "cbaa:rounds=2", "oracle",
+                    "lia-N8-M2+pi", "lia-N8-M2"]
+    assert [r.partition(":")[0] for r in rows[:6]] == list(LADDER)
+    assert f"- `lia-N8-M2`: `{tiny_model}`" in text  # the path, below the table
+    oracle = next(line for line in text.splitlines() if line.startswith("| oracle |"))
+    assert oracle.split(" | ")[3] == "-"  # the oracle's DR: not a contestant
+    for term in ("NATU:", "NATC:", "DR:", "DR vs greedy:", "bound:", "overfull:", "+pi:"):
+        assert term in text
+    with open(out / "summary.csv") as handle:  # the CSV keeps each method as it was written
+        assert [row["method"] for row in csv.DictReader(handle)] == methods + ["greedy"]
+
+
+def test_a_model_with_too_few_task_slots_says_how_to_fix_it(tiny_model, capsys):
+    assert main(["evaluate", "--env", "N8-M3", "--methods", str(tiny_model), "--scenarios", "1"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "\n" not in err and "max_tasks=2" in err
+    assert "M <= 2" in err and "--env N8-M2" in err and "--env-kwargs max_tasks:3" in err
+
+
+def test_evaluate_shows_progress_in_a_log(capsys):
+    assert main(["evaluate", "--env", "N6-M2", "--methods", "greedy", "--scenarios", "2"]) == 0
+    out = capsys.readouterr().out  # captured: not a terminal, so plain lines
+    assert "[evaluate] scenarios 1/2 (50 %)" in out and "[evaluate] scenarios 2/2 (100 %)" in out
