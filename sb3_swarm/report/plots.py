@@ -108,7 +108,7 @@ def performance_profile(runs: RunsDir, path: Path, reps: int) -> Path | None:
         if common:
             scores[algo] = np.array([[np.nanmean(runs.seeds(algo, s)[k].evals[s].natu[algo])
                                       for s in scales] for k in common])
-    for method in ("greedy", "greedy_utility", "oracle"):
+    for method in BASELINES:
         if all(s in runs.heuristics and method in runs.heuristics[s].natu for s in scales):
             scores[method] = np.array([[np.nanmean(runs.heuristics[s].natu[method]) for s in scales]])
     low, high = min(v.min() for v in scores.values()), max(v.max() for v in scores.values())

@@ -1,9 +1,11 @@
 """The paper's Tables I-IV over training seeds: mean ± std and IQM with 95 % CIs (rliable).
 
 - I: every method per training scale (NATU, NATC, DR as the share of scenarios in which the
-  method is the best of all methods but the oracle, per training seed);
+  method is the best of all methods but the oracle, per training seed), the heuristics in the
+  ladder's order (:data:`~sb3_swarm.heuristics.LADDER`, weakest to strongest);
 - II: LIA vs its no-LIA twin (DR pairwise: the share of scenarios it beats the twin);
-- III: models run at scales they were not trained at, against greedy (DR vs greedy);
+- III: models run at scales they were not trained at, against greedy (DR vs greedy), beside
+  the heuristics at each scale;
 - IV: with and without policy improvement (DR pairwise: ``+pi`` against the policy alone).
 
 A learned method's figure is one value per training seed (its mean over the held-out
@@ -20,13 +22,25 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from sb3_swarm.envs.config import parse_preset
-from sb3_swarm.report.collect import RunsDir
+from sb3_swarm.evaluation.report import method_order
+from sb3_swarm.heuristics import LADDER
+from sb3_swarm.report.collect import Evaluation, RunsDir
 
 #: (LIA method, its no-LIA twin) of Table II.
 LIA_PAIRS = (("lia_maddpg", "maddpg"), ("lia_mappo", "mappo"), ("lia_maac", "maac"))
-BASELINES = ("greedy", "greedy_utility", "oracle")
-CONTESTING_BASELINES = ("greedy", "greedy_utility")  # DR leaves the oracle out (DESIGN §6)
+BASELINES = LADDER  # the heuristics' rows, weakest to strongest
+REFERENCE = "oracle"  # DR leaves it out of the contest (DESIGN §6)
 BOOTSTRAP_SEED = 0
+
+
+def heuristic_rows(evaluation: Evaluation) -> list[str]:
+    """The heuristics of a heuristics evaluation in the ladder's order (``cbaa:rounds=3`` where
+    ``cbaa`` stands)."""
+    return [m for m in method_order(list(evaluation.utility)) if m.partition(":")[0] in LADDER]
+
+
+def _contests(method: str) -> bool:
+    return method.partition(":")[0] != REFERENCE
 
 
 @dataclass(frozen=True)
@@ -116,8 +130,8 @@ def table_one(runs: RunsDir, reps: int) -> Table | None:
             contest = {algo: seeds[seed].evals[scale].utility[algo] for algo, seeds in learned.items()
                        if seed in seeds}
             if baseline is not None:
-                contest.update({m: baseline.utility[m] for m in CONTESTING_BASELINES
-                                if m in baseline.utility})
+                contest.update({m: baseline.utility[m] for m in heuristic_rows(baseline)
+                                if _contests(m)})
             for method, share in best_of_all_dr(contest).items():
                 dr.setdefault(method, []).append(share)
         greedy = baseline.utility.get("greedy") if baseline is not None else None
@@ -134,7 +148,7 @@ def table_one(runs: RunsDir, reps: int) -> Table | None:
                                round(float(np.mean([d["train_wall_clock_s"] for d in done])) / 60, 1)])
             table.sources += [run.folder for run in seeds.values()]
         if baseline is not None:
-            for method in (m for m in BASELINES if m in baseline.utility):
+            for method in heuristic_rows(baseline):
                 vs_greedy = (seed_stat([pairwise_dr(baseline.utility[method], greedy)])
                              if greedy is not None else "-")
                 table.rows.append([scale, method, "-", seed_stat([np.nanmean(baseline.natu[method])]),
@@ -185,12 +199,15 @@ def table_three(runs: RunsDir, reps: int) -> Table | None:
                      if len({s for run in seeds.values() for s in run.evals}) > 1}
         scales = _by_n({s for seeds in evaluated.values() for run in seeds.values() for s in run.evals})
         for scale in scales:
-            greedy = runs.heuristics.get(scale)
-            if greedy is not None:
-                table.rows.append([train_scale, scale, "greedy", "-",
-                                   seed_stat([np.nanmean(greedy.natu["greedy"])]),
-                                   seed_stat([np.mean(greedy.natc["greedy"])]), "-"])
-                table.sources.append(greedy.folder)
+            baseline = runs.heuristics.get(scale)
+            if baseline is not None:
+                for method in heuristic_rows(baseline):
+                    table.rows.append([train_scale, scale, method, "-",
+                                       seed_stat([np.nanmean(baseline.natu[method])]),
+                                       seed_stat([np.mean(baseline.natc[method])]),
+                                       seed_stat([pairwise_dr(baseline.utility[method],
+                                                              baseline.utility["greedy"])])])
+                table.sources.append(baseline.folder)
             for algo, seeds in evaluated.items():
                 evals = [run.evals[scale] for run in seeds.values() if scale in run.evals]
                 if not evals:
