@@ -20,8 +20,8 @@ from gymnasium import spaces
 from stable_baselines3.common.type_aliases import Schedule
 from torch import nn
 
+from sb3_swarm.common.observation import ObservationView
 from sb3_swarm.lia import pairwise_distances
-from sb3_swarm.lia_maddpg.policies import ObservationView
 from sb3_swarm.qmix.policies import AgentQNetwork, QMIXPolicy
 
 LOG_STD_RANGE = (-5.0, 2.0)

@@ -21,6 +21,7 @@ from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedul
 from stable_baselines3.common.utils import polyak_update
 
 from sb3_swarm.common.loading import SwarmLoadMixin
+from sb3_swarm.common.torch_layers import SwarmActor
 from sb3_swarm.envs.config import SwarmConfig
 from sb3_swarm.lia_maddpg.buffers import (
     JointReplayBuffer,
@@ -28,7 +29,6 @@ from sb3_swarm.lia_maddpg.buffers import (
     JointSamples,
     uniform_valid_tasks,
 )
-from sb3_swarm.lia_maddpg.policies import SwarmActor
 from sb3_swarm.maac.policies import ATTENTIONS, AttentionCritic, MAACPolicy
 from sb3_swarm.mappo.mappo import discrete_swarm_config_of
 

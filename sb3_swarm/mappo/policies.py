@@ -26,8 +26,9 @@ from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.type_aliases import Schedule
 from torch import nn
 
+from sb3_swarm.common.observation import ObservationView
+from sb3_swarm.common.torch_layers import ResidualMLP, SwarmActor
 from sb3_swarm.lia import aggregate, lia_weights, pairwise_distances, related_set
-from sb3_swarm.lia_maddpg.policies import ObservationView, ResidualMLP, SwarmActor
 
 CENTRALIZED_VALUES = ("global", "lia")
 #: Logit of a padded task slot (finite, so that entropies and log-probabilities stay finite).
@@ -111,10 +112,11 @@ class MAPPOPolicy(BasePolicy):
     hidden, n_hidden
         Width and depth of the value head (and of the ``mlp`` actor).
     actor_hidden
-        Width of the actor; ``None``: 64 for ``per_task`` (it runs once per task slot),
-        ``hidden`` for ``mlp``.
+        Width of the actor; ``None``: 64 for ``per_task`` and ``set`` (they run once per task
+        slot), ``hidden`` for ``mlp``.
     actor_arch
-        ``"per_task"`` (one shared scorer per task slot: transfers across M) or ``"mlp"``.
+        ``"per_task"`` (one shared scorer per task slot: transfers across M), ``"set"`` (plus a
+        set encoder of the neighbours relative to each task) or ``"mlp"``; see ``SwarmActor``.
     normalization
         ``"layer"`` or ``"batch"`` (of the residual MLPs).
     lia_alpha, lia_beta, min_distance
@@ -152,7 +154,7 @@ class MAPPOPolicy(BasePolicy):
         self.value_norm_beta = value_norm_beta
         self.view = ObservationView(max_tasks, obs_alpha, observation_space.shape[0])
         obs_dim = observation_space.shape[0]
-        width = actor_hidden or (64 if actor_arch == "per_task" else hidden)
+        width = actor_hidden or (64 if actor_arch != "mlp" else hidden)
         self.actor = SwarmActor(self.view, obs_dim, width, n_hidden, normalization, actor_arch)
         self.context_dim = context_size(centralized_value, obs_dim, max_tasks)
         self.value_net = ResidualMLP(obs_dim + self.context_dim, 1, hidden, n_hidden, normalization)

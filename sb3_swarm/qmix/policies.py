@@ -16,7 +16,8 @@ from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.type_aliases import Schedule
 from torch import nn
 
-from sb3_swarm.lia_maddpg.policies import ObservationView, ResidualMLP
+from sb3_swarm.common.observation import ObservationView
+from sb3_swarm.common.torch_layers import ResidualMLP
 
 Q_ARCHS = ("per_task", "mlp")
 

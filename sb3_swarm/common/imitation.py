@@ -1,0 +1,205 @@
+"""Centralized training, decentralized execution from a teacher: DAgger on the swarm world.
+
+A teacher (any heuristic of the ladder, by default the centralized ``oracle``) labels the
+states a student actor visits; the student learns the teacher's choice of every free robot
+from that robot's own observation only (cross-entropy over its valid task slots). Round 0
+is driven by the teacher, later rounds by the student (DAgger, Ross et al. 2011), and the
+data of every round are kept. The student is any module with ``logits(obs) -> (..., max_tasks)``
+(the actor of LIA_MADDPG, MAPPO, MAAC, ...), so every algorithm can start from it.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import torch as th
+from torch import nn
+
+from sb3_swarm.envs.config import SwarmConfig
+from sb3_swarm.envs.world import SwarmWorld
+from sb3_swarm.heuristics import make_heuristic
+
+TRAINING_SEED_BASE = 10_000  # DAgger episodes draw seeds 10_000 + ..., below validation's 90_000
+
+
+class ActorPolicy:
+    """A student actor as a :class:`~sb3_swarm.heuristics.SwarmPolicy`: argmax of its logits."""
+
+    needs_obs = True
+    reward_mode = "utility"
+
+    def __init__(self, actor: nn.Module) -> None:
+        self.actor = actor
+
+    def reset(self, seed: int) -> None:
+        pass
+
+    def act(self, world: SwarmWorld, obs: np.ndarray | None) -> np.ndarray:
+        with th.no_grad():
+            logits = self.actor.logits(th.as_tensor(obs))
+        choices = logits.argmax(-1).numpy()
+        return np.where(world.robot_bound, world.robot_target, choices)
+
+
+@dataclass
+class DAggerConfig:
+    """Budgets of :func:`dagger`.
+
+    Parameters
+    ----------
+    rounds
+        Data-collection rounds (round 0 driven by the teacher, the rest by the student).
+    episodes
+        Episodes collected per round, cycling through the training configs.
+    epochs
+        Passes over the aggregated data after each round.
+    batch_size, learning_rate
+        Minibatch size (free-robot samples) and Adam learning rate.
+    max_samples
+        Cap on the aggregated data; the oldest samples are dropped first.
+    """
+
+    rounds: int = 3
+    episodes: int = 8
+    epochs: int = 4
+    batch_size: int = 1024
+    learning_rate: float = 1e-3
+    max_samples: int = 400_000
+
+    def __post_init__(self) -> None:
+        for name in ("rounds", "episodes", "epochs", "batch_size", "max_samples"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+                raise ValueError(f"DAggerConfig.{name}={value!r}: must be an integer >= 1")
+        if not self.learning_rate > 0:
+            raise ValueError(f"DAggerConfig.learning_rate={self.learning_rate!r}: must be > 0")
+
+
+def collect(actor: nn.Module, teacher, config: SwarmConfig, seed: int,
+            teacher_drives: bool) -> tuple[np.ndarray, np.ndarray]:
+    """One episode: the free robots' observations and the teacher's choices for them."""
+    world = SwarmWorld(config)
+    world.reset(seed)
+    teacher.reset(seed)
+    student = ActorPolicy(actor)
+    observations, labels = [], []
+    while not world.done:
+        obs = world.observe()
+        target = teacher.act(world, None)
+        free = ~world.robot_bound
+        observations.append(obs[free].copy())
+        labels.append(target[free])
+        world.step(target if teacher_drives else student.act(world, obs))
+    return np.concatenate(observations), np.concatenate(labels)
+
+
+def fit(actor: nn.Module, observations: np.ndarray, labels: np.ndarray,
+        settings: DAggerConfig, optimizer: th.optim.Optimizer, rng: np.random.Generator) -> float:
+    """``settings.epochs`` passes of cross-entropy on (observation, teacher choice); mean loss."""
+    obs_t, labels_t = th.as_tensor(observations), th.as_tensor(labels, dtype=th.long)
+    losses = []
+    actor.train(True)
+    for _ in range(settings.epochs):
+        order = rng.permutation(len(labels))
+        for start in range(0, len(order), settings.batch_size):
+            index = th.as_tensor(order[start:start + settings.batch_size])
+            logits = actor.logits(obs_t[index])
+            loss = nn.functional.cross_entropy(logits, labels_t[index])
+            optimizer.zero_grad()
+            loss.backward()
+            optimizer.step()
+            losses.append(loss.item())
+    actor.train(False)
+    return float(np.mean(losses))
+
+
+def dagger(actor: nn.Module, configs: Sequence[SwarmConfig], teacher: str = "oracle",
+           settings: DAggerConfig | None = None, seed: int = 0, verbose: int = 0) -> list[dict]:
+    """Train ``actor`` by DAgger against ``teacher`` on episodes of ``configs``.
+
+    Parameters
+    ----------
+    actor
+        A module with ``logits(obs)``; trained in place.
+    configs
+        The worlds to collect in (their observation fields must fit the actor); episodes
+        cycle through them.
+    teacher
+        A heuristic name of the ladder (``oracle``, ``cbaa``, ``cbaa:rounds=30``, ...).
+    settings
+        Budgets (:class:`DAggerConfig`).
+    seed
+        Fixes the episodes (seeds below the validation range) and the minibatch order.
+
+    Returns
+    -------
+    One dict per round: ``round``, ``samples``, ``loss``.
+    """
+    settings = settings or DAggerConfig()
+    if not configs:
+        raise ValueError("dagger needs at least one config to collect in")
+    teacher_policy = make_heuristic(teacher)
+    optimizer = th.optim.Adam(actor.parameters(), lr=settings.learning_rate)
+    rng = np.random.default_rng([seed, 7])
+    data_obs: list[np.ndarray] = []
+    data_labels: list[np.ndarray] = []
+    history = []
+    for round_index in range(settings.rounds):
+        for episode in range(settings.episodes):
+            config = configs[episode % len(configs)]
+            episode_seed = TRAINING_SEED_BASE + 1000 * seed + settings.episodes * round_index + episode
+            obs, labels = collect(actor, teacher_policy, config, episode_seed,
+                                  teacher_drives=round_index == 0)
+            data_obs.append(obs)
+            data_labels.append(labels)
+        all_obs, all_labels = np.concatenate(data_obs), np.concatenate(data_labels)
+        if len(all_labels) > settings.max_samples:
+            all_obs, all_labels = all_obs[-settings.max_samples:], all_labels[-settings.max_samples:]
+            data_obs, data_labels = [all_obs], [all_labels]
+        loss = fit(actor, all_obs, all_labels, settings, optimizer, rng)
+        history.append({"round": round_index, "samples": int(len(all_labels)), "loss": loss})
+        if verbose:
+            print(f"dagger round {round_index}: {len(all_labels)} samples, loss {loss:.3f}",
+                  flush=True)
+    return history
+
+
+def imitate(model, scales: Sequence[str] | None = None, teacher: str = "oracle",
+            seed: int = 0, verbose: int = 0, **settings) -> list[dict]:
+    """DAgger pre-training of a swarm model's actor before (or instead of) RL.
+
+    Works for every model of this project whose policy has an ``actor`` with ``logits``
+    (LIA_MADDPG and its MADDPG ablations, MAPPO / LIA_MAPPO, MAAC / LIA_MAAC); the actor's
+    target network, if any, is synchronised afterwards.
+
+    Parameters
+    ----------
+    model
+        The model; its ``swarm_metadata`` fixes the observation fields of the worlds.
+    scales
+        Presets to collect in (``["N60-M10"]``, ...); ``None``: the scale the model was built for.
+    teacher
+        A heuristic of the ladder (default ``oracle``).
+    seed, verbose
+        As in :func:`dagger`.
+    **settings
+        :class:`DAggerConfig` fields (``rounds``, ``episodes``, ``epochs``, ...).
+    """
+    from sb3_swarm.common.metadata import config_for_model
+    from sb3_swarm.envs.config import make_config
+
+    meta = model.swarm_metadata
+    actor = getattr(model.policy, "actor", None)
+    if actor is None or not hasattr(actor, "logits"):
+        raise ValueError(f"{type(model).__name__} has no swarm actor with logits to imitate into")
+    if scales is None:
+        scales = [f"N{meta['trained_n_robots']}-M{meta['trained_n_tasks']}"]
+    dynamics = {key: meta[key] for key in ("reward_mode",) if key in meta}
+    configs = [config_for_model(meta, make_config(preset=scale, **dynamics)) for scale in scales]
+    history = dagger(actor, configs, teacher, DAggerConfig(**settings), seed, verbose)
+    target = getattr(model.policy, "actor_target", None)
+    if target is not None:
+        target.load_state_dict(actor.state_dict())
+    return history

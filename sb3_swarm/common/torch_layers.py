@@ -1,0 +1,106 @@
+"""Torch building blocks of the swarm policies: residual MLPs and the shared actor."""
+
+from __future__ import annotations
+
+import torch as th
+from torch import nn
+
+from sb3_swarm.common.observation import NEIGHBOR_TASK_FEATURES, ObservationView
+
+ACTOR_ARCHS = ("per_task", "set", "mlp")
+
+
+class ResidualMLP(nn.Module):
+    """``in -> hidden`` then residual blocks ``x + act(norm(W x))``, then ``hidden -> out``.
+
+    Parameters
+    ----------
+    normalization
+        ``"layer"`` (LayerNorm, default: joint batches are strongly correlated) or
+        ``"batch"`` (the paper's BatchNorm).
+    """
+
+    def __init__(self, in_dim: int, out_dim: int, hidden: int = 128, n_hidden: int = 2,
+                 normalization: str = "layer") -> None:
+        super().__init__()
+        if normalization not in ("layer", "batch"):
+            raise ValueError(f"normalization={normalization!r}: must be 'layer' or 'batch'")
+        norm = (lambda: nn.LayerNorm(hidden)) if normalization == "layer" else \
+            (lambda: nn.BatchNorm1d(hidden))
+        self.inp = nn.Linear(in_dim, hidden)
+        self.norms = nn.ModuleList([norm() for _ in range(n_hidden)])
+        self.layers = nn.ModuleList([nn.Linear(hidden, hidden) for _ in range(n_hidden - 1)])
+        self.out = nn.Linear(hidden, out_dim)
+
+    def _norm(self, index: int, x: th.Tensor) -> th.Tensor:
+        norm = self.norms[index]
+        if isinstance(norm, nn.BatchNorm1d):
+            return norm(x.reshape(-1, x.shape[-1])).reshape(x.shape)
+        return norm(x)
+
+    def forward(self, x: th.Tensor) -> th.Tensor:
+        h = th.relu(self._norm(0, self.inp(x)))
+        for index, layer in enumerate(self.layers, start=1):
+            h = h + th.relu(self._norm(index, layer(h)))
+        return self.out(h)
+
+
+
+class SwarmActor(nn.Module):
+    """The shared actor mu(o_i): one score per task slot, argmax over valid tasks is the choice.
+
+    ``arch="per_task"`` scores every task with one shared network on that task's features
+    (the same weights for every slot, so it transfers across ``M``); ``arch="set"`` adds to
+    them a :class:`NeighborSetEncoder` summary of the neighbours relative to the task (so it
+    can count who is closer and heading there against the task's room); ``arch="mlp"`` is
+    the paper's flat network on the whole observation.
+    """
+
+    def __init__(self, view: ObservationView, obs_dim: int, hidden: int, n_hidden: int,
+                 normalization: str, arch: str) -> None:
+        super().__init__()
+        if arch not in ACTOR_ARCHS:
+            raise ValueError(f"actor_arch={arch!r}: must be one of {ACTOR_ARCHS}")
+        self.view, self.arch = view, arch
+        in_dim, out_dim = (view.per_task_input, 1) if arch != "mlp" else (obs_dim, view.max_tasks)
+        if arch == "set":
+            self.neighbors = NeighborSetEncoder(view)
+            in_dim += 2 * self.neighbors.width
+        self.net = ResidualMLP(in_dim, out_dim, hidden, n_hidden, normalization)
+
+    def logits(self, obs: th.Tensor) -> th.Tensor:
+        """(..., max_tasks) logits, ``-inf`` on padded task slots."""
+        if self.arch == "per_task":
+            raw = self.net(self.view.per_task(obs))[..., 0]
+        elif self.arch == "set":
+            raw = self.net(th.cat([self.view.per_task(obs), self.neighbors(obs)], -1))[..., 0]
+        else:
+            raw = self.net(obs)
+        return raw.masked_fill(~self.view.valid_tasks(obs), float("-inf"))
+
+    def forward(self, obs: th.Tensor) -> th.Tensor:
+        """Scores in [-1, 1] (tanh of the logits; padded slots -1)."""
+        return th.tanh(self.logits(obs))
+
+
+
+
+class NeighborSetEncoder(nn.Module):
+    """Permutation-invariant summary, per task, of the neighbours relative to that task.
+
+    Each (task, neighbour) pair of :meth:`ObservationView.neighbor_task` goes through one
+    shared layer; the valid pairs are pooled by sum (scaled by 1 / alpha: a count of
+    competitors) and by max. Output: (..., max_tasks, 2 * width).
+    """
+
+    def __init__(self, view: ObservationView, width: int = 32) -> None:
+        super().__init__()
+        self.view, self.width = view, width
+        self.embed = nn.Sequential(nn.Linear(NEIGHBOR_TASK_FEATURES, width), nn.ReLU(),
+                                   nn.Linear(width, width), nn.ReLU())
+
+    def forward(self, obs: th.Tensor) -> th.Tensor:
+        features, valid = self.view.neighbor_task(obs)
+        embedded = self.embed(features) * valid[..., None].to(features.dtype)
+        pooled_sum = embedded.sum(-2) / max(self.view.alpha, 1)
+        return th.cat([pooled_sum, embedded.amax(-2)], dim=-1)

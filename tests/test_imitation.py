@@ -1,0 +1,107 @@
+"""DAgger from a teacher of the ladder (sb3_swarm.common.imitation) and the set-encoder actor."""
+
+import numpy as np
+import pytest
+import torch as th
+
+from sb3_swarm import LIA_MADDPG, make_swarm_vec_env
+from sb3_swarm.common.imitation import ActorPolicy, DAggerConfig, dagger, imitate
+from sb3_swarm.common.observation import ObservationView
+from sb3_swarm.common.torch_layers import SwarmActor
+from sb3_swarm.envs import make_config
+from sb3_swarm.envs.world import SwarmWorld, observation_size
+from sb3_swarm.evaluation import evaluate_methods
+from sb3_swarm.heuristics import make_heuristic
+
+
+def new_actor(config, arch="per_task", seed=0):
+    th.manual_seed(seed)
+    view = ObservationView(config.max_tasks, config.alpha, observation_size(config),
+                           bind_distance=config.d_bind / config.field_size)
+    return SwarmActor(view, observation_size(config), 64, 2, "layer", arch)
+
+
+def agreement(actor, config, seeds, teacher="oracle") -> float:
+    """Share of free robots whose student choice equals the teacher's, on student-driven episodes."""
+    world, student, oracle = SwarmWorld(config), ActorPolicy(actor), make_heuristic(teacher)
+    same = total = 0
+    for seed in seeds:
+        world.reset(seed)
+        while not world.done:
+            obs = world.observe()
+            mine, theirs = student.act(world, obs), oracle.act(world, None)
+            free = ~world.robot_bound
+            same += int((mine == theirs)[free].sum())
+            total += int(free.sum())
+            world.step(mine)
+    return same / total
+
+
+def test_dagger_learns_the_teachers_choices():
+    config = make_config(n_robots=20, n_tasks=4)
+    actor = new_actor(config)
+    before = agreement(actor, config, [90_000, 90_001])
+    history = dagger(actor, [config], "oracle", DAggerConfig(rounds=3, episodes=6, epochs=4))
+    after = agreement(actor, config, [90_000, 90_001])
+    assert [row["round"] for row in history] == [0, 1, 2]
+    assert history[1]["samples"] > history[0]["samples"]
+    assert after > 0.6 and after > before + 0.3
+
+
+def test_imitation_beats_greedy_utility_where_coordination_matters():
+    """At N60-M10 a coordination-free policy (greedy_utility, or any near-task rule) loses to
+    the oracle by 0.2 of the bound; a student of the oracle must recover part of that."""
+    config = make_config(preset="N60-M10")
+    actor = new_actor(config)
+    dagger(actor, [config], "oracle", DAggerConfig(rounds=3, episodes=6, epochs=4))
+    _, summary = evaluate_methods([("student", ActorPolicy(actor)), "greedy_utility"], config,
+                                  n_scenarios=6, first_seed=90_000)
+    natu = {row["method"]: row["natu_mean"] for row in summary}
+    assert natu["student"] > natu["greedy_utility"] + 0.02
+
+
+def test_set_actor_sees_neighbours_relative_to_each_task():
+    config = make_config(n_robots=12, n_tasks=3)
+    actor = new_actor(config, arch="set")
+    world = SwarmWorld(config)
+    world.reset(0)
+    world.step(np.zeros(12, dtype=np.int64))
+    obs = th.as_tensor(world.observe().copy())
+    features, valid = actor.view.neighbor_task(obs)
+    assert features.shape == (12, 3, config.alpha, 8) and valid.all()
+    # feature 2: neighbour k's previous target is task j; everyone went for task 0
+    assert (features[:, 0, :, 2] == 1).all() and (features[:, 1:, :, 2] == 0).all()
+    # the logits change when only the neighbours' previous targets change
+    moved = obs.clone()
+    start = actor.view.neighbors_start
+    width = 4 + config.max_tasks + 2
+    for k in range(config.alpha):
+        moved[:, start + k * width + 4:start + k * width + 4 + 3] = th.tensor([0.0, 1.0, 0.0])
+    with th.no_grad():
+        assert not th.allclose(actor.logits(obs), actor.logits(moved))
+
+
+def test_imitate_trains_a_models_actor_and_its_target():
+    venv = make_swarm_vec_env(n_robots=12, n_tasks=3, seed=0)
+    model = LIA_MADDPG("MlpPolicy", venv, learning_starts=0, seed=0,
+                       policy_kwargs=dict(actor_arch="set"))
+    before = [p.detach().clone() for p in model.actor.parameters()]
+    history = imitate(model, rounds=1, episodes=2, epochs=1)
+    assert history[0]["samples"] > 0
+    changed = any(not th.equal(a, b) for a, b in zip(before, model.actor.parameters()))
+    assert changed
+    for mine, target in zip(model.actor.parameters(), model.actor_target.parameters()):
+        assert th.equal(mine, target)
+
+
+@pytest.mark.parametrize("field,value", [("rounds", 0), ("episodes", -1), ("epochs", 1.5),
+                                         ("learning_rate", 0.0)])
+def test_bad_dagger_settings_name_the_field(field, value):
+    with pytest.raises(ValueError, match=field):
+        DAggerConfig(**{field: value})
+
+
+def test_unknown_teacher_is_refused():
+    config = make_config(n_robots=8, n_tasks=2)
+    with pytest.raises(ValueError, match="unknown heuristic"):
+        dagger(new_actor(config), [config], "sage")
