@@ -3,10 +3,13 @@
     python benchmarks/scalability.py --group LIA_MADDPG a.zip b.zip c.zip --group LIA_MAPPO d.zip \\
         --scales N30-M5 N60-M10 --out benchmarks/scalability
 
-Every model runs with and without policy improvement (``+pi``) against greedy,
-greedy_utility and the oracle on the same held-out scenarios (seeds 100000+), in one
-evaluation per scale. Writes each scale's CSV files under ``--out/<scale>/`` and a Markdown
-table with mean +- std over each group's models (training seeds) to ``--out/<scale>.md``.
+Every model runs with and without policy improvement (``+pi``) against the whole ladder
+(random, greedy, greedy_utility, local_auction, cbaa, oracle) on the same held-out scenarios
+(seeds 100000+), in one evaluation per scale. "vs LA" is the share of scenarios in which a
+method's utility beats local_auction's (ties count half): the decentralized rule with the
+same information, the first yardstick of a learned policy. Writes each scale's CSV files
+under ``--out/<scale>/`` and a Markdown table with mean +- std over each group's models
+(training seeds) to ``--out/<scale>.md``.
 """
 
 from __future__ import annotations
@@ -21,8 +24,20 @@ import torch
 from sb3_swarm.envs import make_config
 from sb3_swarm.evaluation import evaluate_methods, write_results
 from sb3_swarm.evaluation.report import atomic_write_text
+from sb3_swarm.heuristics import LADDER
 
-BASELINES = ("greedy", "greedy_utility", "oracle")
+BASELINES = LADDER
+
+
+def wins_against(rows: list[dict], reference: str) -> dict[str, float]:
+    """Share of scenarios in which each method's utility beats ``reference``'s, ties half."""
+    utility: dict[str, dict[int, float]] = {}
+    for row in rows:
+        utility.setdefault(row["method"], {})[row["scenario"]] = row["utility"]
+    theirs = utility[reference]
+    return {method: float(np.mean([1.0 if mine[k] > theirs[k] else 0.5 if mine[k] == theirs[k]
+                                   else 0.0 for k in theirs]))
+            for method, mine in utility.items()}
 
 
 def main() -> None:
@@ -47,28 +62,32 @@ def main() -> None:
         seconds = time.perf_counter() - start
         write_results(out / scale, rows, summary, f"{scale}: {args.scenarios} held-out scenarios")
         by = {row["method"]: row for row in summary}
+        vs_la = wins_against(rows, "local_auction")
         lines = [f"## {scale}: {args.scenarios} held-out scenarios from seed {args.first_seed}", "",
                  "Learned methods: mean ± std over training seeds (models); DR is among all "
                  "methods of this table except the oracle. "
                  f"Evaluation took {seconds:.0f} s.", "",
-                 "| method | seeds | NATU | DR vs greedy | DR | NATC | bound rate | overfull |",
-                 "|---|---|---|---|---|---|---|---|"]
+                 "| method | seeds | NATU | vs LA | DR vs greedy | DR | NATC | bound rate | overfull |",
+                 "|---|---|---|---|---|---|---|---|---|"]
         for label, paths in groups.items():
             for suffix in ("", "+pi"):
                 rs = [by[p + suffix] for p in paths]
                 stat = {k: np.array([r[k] for r in rs]) for k in
                         ("natu_mean", "dr_vs_greedy", "dr", "natc_mean", "bound_rate_mean",
                          "overfull_mean")}
+                la = np.array([vs_la[p + suffix] for p in paths])
                 lines.append(
                     f"| {label}{suffix} | {len(paths)} | {stat['natu_mean'].mean():.3f} ± "
-                    f"{stat['natu_mean'].std():.3f} | {stat['dr_vs_greedy'].mean():.2f} ± "
+                    f"{stat['natu_mean'].std():.3f} | {la.mean():.2f} | "
+                    f"{stat['dr_vs_greedy'].mean():.2f} ± "
                     f"{stat['dr_vs_greedy'].std():.2f} | {stat['dr'].mean():.2f} | "
                     f"{stat['natc_mean'].mean():.3f} | {stat['bound_rate_mean'].mean():.3f} | "
                     f"{stat['overfull_mean'].mean():.2f} |")
         for name in BASELINES:
             r = by[name]
+            dr = "-" if name == "oracle" else f"{r['dr']:.2f}"
             lines.append(f"| {name} | - | {r['natu_mean']:.3f} ± {r['natu_std']:.3f} (over scenarios) | "
-                         f"{r['dr_vs_greedy']:.2f} | {r['dr']:.2f} | {r['natc_mean']:.3f} | "
+                         f"{vs_la[name]:.2f} | {r['dr_vs_greedy']:.2f} | {dr} | {r['natc_mean']:.3f} | "
                          f"{r['bound_rate_mean']:.3f} | {r['overfull_mean']:.2f} |")
         text = "\n".join(lines) + "\n"
         atomic_write_text(out / f"{scale}.md", text)

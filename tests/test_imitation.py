@@ -71,14 +71,14 @@ def test_set_actor_sees_neighbours_relative_to_each_task():
     assert features.shape == (12, 3, config.alpha, 8) and valid.all()
     # feature 2: neighbour k's previous target is task j; everyone went for task 0
     assert (features[:, 0, :, 2] == 1).all() and (features[:, 1:, :, 2] == 0).all()
-    # the logits change when only the neighbours' previous targets change
+    # the set encoder's summary changes when only the neighbours' previous targets change
     moved = obs.clone()
     start = actor.view.neighbors_start
     width = 4 + config.max_tasks + 2
     for k in range(config.alpha):
         moved[:, start + k * width + 4:start + k * width + 4 + 3] = th.tensor([0.0, 1.0, 0.0])
     with th.no_grad():
-        assert not th.allclose(actor.logits(obs), actor.logits(moved))
+        assert not th.allclose(actor.neighbors(obs), actor.neighbors(moved))
 
 
 def test_imitate_trains_a_models_actor_and_its_target():
@@ -105,3 +105,81 @@ def test_unknown_teacher_is_refused():
     config = make_config(n_robots=8, n_tasks=2)
     with pytest.raises(ValueError, match="unknown heuristic"):
         dagger(new_actor(config), [config], "sage")
+
+
+@pytest.mark.parametrize("algo", ["lia_maddpg", "lia_mappo"])
+def test_actor_learning_starts_keeps_a_pretrained_actor_while_the_critic_learns(algo):
+    from sb3_swarm.mappo import LIA_MAPPO
+
+    def build(actor_learning_starts):
+        if algo == "lia_maddpg":
+            venv = make_swarm_vec_env(n_robots=8, n_tasks=2, seed=0)
+            return LIA_MADDPG("MlpPolicy", venv, learning_starts=0, batch_size=4, seed=0,
+                              actor_learning_starts=actor_learning_starts)
+        venv = make_swarm_vec_env(n_robots=8, n_tasks=2, action_type="discrete", seed=0)
+        return LIA_MAPPO("MlpPolicy", venv, n_steps=20, batch_size=64, n_epochs=2, seed=0,
+                         actor_learning_starts=actor_learning_starts)
+
+    def changed(before, module):
+        return any(not th.equal(a, b) for a, b in zip(before, module.parameters()))
+
+    for starts, actor_moves in [(10_000, False), (0, True)]:
+        model = build(starts)
+        critic = model.policy.critic if algo == "lia_maddpg" else model.policy.value_net
+        actor_before = [p.detach().clone() for p in model.policy.actor.parameters()]
+        critic_before = [p.detach().clone() for p in critic.parameters()]
+        model.learn(320)
+        assert changed(critic_before, critic)
+        assert changed(actor_before, model.policy.actor) == actor_moves
+
+
+def test_actor_learning_starts_is_validated():
+    venv = make_swarm_vec_env(n_robots=8, n_tasks=2, seed=0)
+    with pytest.raises(ValueError, match="actor_learning_starts"):
+        LIA_MADDPG("MlpPolicy", venv, actor_learning_starts=-1)
+
+
+IMITATION_YAML = """
+N12-M3:
+  policy: MlpPolicy
+  n_timesteps: 240
+  centralized_value: lia
+  n_steps: 20
+  batch_size: 64
+  n_epochs: 1
+  actor_learning_starts: 10000
+  policy_kwargs: "dict(actor_arch='set')"
+  imitation: {IMITATION}
+  env_kwargs:
+    reward_mode: utility
+    phi3: 0.0
+"""
+
+
+def test_zoo_yaml_imitation_runs_before_rl(tmp_path, capsys):
+    from sb3_swarm.cli import main
+    from sb3_swarm.mappo import LIA_MAPPO
+
+    conf = tmp_path / "lia_mappo.yml"
+    conf.write_text(IMITATION_YAML.replace("{IMITATION}", "{teacher: oracle, rounds: 2, "
+                                           "episodes: 4, epochs: 4}"))
+    argv = ["train", "--algo", "lia_mappo", "--env", "N12-M3", "--conf", str(conf), "--seed", "0",
+            "-f", str(tmp_path / "logs"), "--eval-freq", "100000"]
+    assert main(argv) == 0
+    assert "Imitation of oracle" in capsys.readouterr().out
+    model = LIA_MAPPO.load(next((tmp_path / "logs").rglob("N12-M3.zip")))
+    config = make_config(n_robots=12, n_tasks=3)
+    fresh = new_actor(config, arch="set")
+    assert agreement(model.policy.actor, config, [90_000]) > agreement(fresh, config, [90_000]) + 0.2
+
+
+def test_zoo_yaml_bad_imitation_is_one_line(tmp_path, capsys):
+    from sb3_swarm.cli import main
+
+    conf = tmp_path / "lia_mappo.yml"
+    conf.write_text(IMITATION_YAML.replace("{IMITATION}", "{teacher: oracle, round: 2}"))
+    argv = ["train", "--algo", "lia_mappo", "--env", "N12-M3", "--conf", str(conf),
+            "-f", str(tmp_path / "logs")]
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert "'round'" in err and "\n" not in err

@@ -10,6 +10,8 @@ data of every round are kept. The student is any module with ``logits(obs) -> (.
 
 from __future__ import annotations
 
+import dataclasses
+import time
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -115,8 +117,24 @@ def fit(actor: nn.Module, observations: np.ndarray, labels: np.ndarray,
     return float(np.mean(losses))
 
 
+def validate(actor: nn.Module, configs: Sequence[SwarmConfig], scenarios: int) -> dict[str, float]:
+    """Validation NATU (seeds 90000+) of the student and of local_auction at each config."""
+    from sb3_swarm.evaluation import VALIDATION_FIRST_SEED, evaluate_methods
+
+    result = {}
+    for config in configs:
+        _, summary = evaluate_methods([("student", ActorPolicy(actor)), "local_auction"], config,
+                                      n_scenarios=scenarios, first_seed=VALIDATION_FIRST_SEED)
+        natu = {row["method"]: row["natu_mean"] for row in summary}
+        scale = f"N{config.n_robots}-M{config.n_tasks}"
+        result[f"natu {scale}"] = natu["student"]
+        result[f"local_auction {scale}"] = natu["local_auction"]
+    return result
+
+
 def dagger(actor: nn.Module, configs: Sequence[SwarmConfig], teacher: str = "oracle",
-           settings: DAggerConfig | None = None, seed: int = 0, verbose: int = 0) -> list[dict]:
+           settings: DAggerConfig | None = None, seed: int = 0, verbose: int = 0,
+           validation: Sequence[SwarmConfig] = (), validation_scenarios: int = 10) -> list[dict]:
     """Train ``actor`` by DAgger against ``teacher`` on episodes of ``configs``.
 
     Parameters
@@ -132,10 +150,14 @@ def dagger(actor: nn.Module, configs: Sequence[SwarmConfig], teacher: str = "ora
         Budgets (:class:`DAggerConfig`).
     seed
         Fixes the episodes (seeds below the validation range) and the minibatch order.
+    validation, validation_scenarios
+        Configs at which the student and local_auction are evaluated after each round, on
+        that many validation scenarios (not timed in ``seconds``).
 
     Returns
     -------
-    One dict per round: ``round``, ``samples``, ``loss``.
+    One dict per round: ``round``, ``samples``, ``loss``, ``seconds`` (training wall-clock
+    so far) and, with ``validation``, ``natu <scale>`` and ``local_auction <scale>``.
     """
     settings = settings or DAggerConfig()
     if not configs:
@@ -146,7 +168,9 @@ def dagger(actor: nn.Module, configs: Sequence[SwarmConfig], teacher: str = "ora
     data_obs: list[np.ndarray] = []
     data_labels: list[np.ndarray] = []
     history = []
+    seconds = 0.0
     for round_index in range(settings.rounds):
+        start = time.perf_counter()
         for episode in range(settings.episodes):
             config = configs[episode % len(configs)]
             episode_seed = TRAINING_SEED_BASE + 1000 * seed + settings.episodes * round_index + episode
@@ -159,15 +183,38 @@ def dagger(actor: nn.Module, configs: Sequence[SwarmConfig], teacher: str = "ora
             all_obs, all_labels = all_obs[-settings.max_samples:], all_labels[-settings.max_samples:]
             data_obs, data_labels = [all_obs], [all_labels]
         loss = fit(actor, all_obs, all_labels, settings, optimizer, rng)
-        history.append({"round": round_index, "samples": int(len(all_labels)), "loss": loss})
+        seconds += time.perf_counter() - start
+        row = {"round": round_index, "samples": int(len(all_labels)), "loss": loss,
+               "seconds": seconds, **validate(actor, validation, validation_scenarios)}
+        history.append(row)
         if verbose:
-            print(f"dagger round {round_index}: {len(all_labels)} samples, loss {loss:.3f}",
-                  flush=True)
+            print(", ".join(f"{key} {value:.3f}" if isinstance(value, float) else f"{key} {value}"
+                            for key, value in row.items()), flush=True)
     return history
 
 
+def check_imitation_settings(settings: dict) -> None:
+    """Refuse (``ValueError``, naming the key) settings that :func:`imitate` cannot take."""
+    if not isinstance(settings, dict):
+        raise ValueError(f"imitation must be a mapping of settings, got {settings!r}")
+    known = {f.name for f in dataclasses.fields(DAggerConfig)} | {
+        "scales", "teacher", "validation_scales", "validation_scenarios"}
+    unknown = sorted(set(settings) - known)
+    if unknown:
+        raise ValueError(f"unknown imitation setting(s) {unknown}; known: {sorted(known)}")
+    for key in ("scales", "validation_scales"):
+        scales = settings.get(key)
+        if scales is not None and (not isinstance(scales, (list, tuple))
+                                   or not all(isinstance(scale, str) for scale in scales)):
+            raise ValueError(f"imitation.{key}={scales!r}: must be a list of presets such as N60-M10")
+    DAggerConfig(**{key: value for key, value in settings.items() if key not in known - {
+        f.name for f in dataclasses.fields(DAggerConfig)}})
+    make_heuristic(settings.get("teacher", "oracle"))
+
+
 def imitate(model, scales: Sequence[str] | None = None, teacher: str = "oracle",
-            seed: int = 0, verbose: int = 0, **settings) -> list[dict]:
+            seed: int = 0, verbose: int = 0, validation_scales: Sequence[str] = (),
+            validation_scenarios: int = 10, **settings) -> list[dict]:
     """DAgger pre-training of a swarm model's actor before (or instead of) RL.
 
     Works for every model of this project whose policy has an ``actor`` with ``logits``
@@ -184,12 +231,16 @@ def imitate(model, scales: Sequence[str] | None = None, teacher: str = "oracle",
         A heuristic of the ladder (default ``oracle``).
     seed, verbose
         As in :func:`dagger`.
+    validation_scales, validation_scenarios
+        Presets at which the student and local_auction are evaluated after each round.
     **settings
         :class:`DAggerConfig` fields (``rounds``, ``episodes``, ``epochs``, ...).
     """
     from sb3_swarm.common.metadata import config_for_model
     from sb3_swarm.envs.config import make_config
 
+    check_imitation_settings({"scales": scales, "teacher": teacher,
+                              "validation_scales": list(validation_scales), **settings})
     meta = model.swarm_metadata
     actor = getattr(model.policy, "actor", None)
     if actor is None or not hasattr(actor, "logits"):
@@ -197,8 +248,12 @@ def imitate(model, scales: Sequence[str] | None = None, teacher: str = "oracle",
     if scales is None:
         scales = [f"N{meta['trained_n_robots']}-M{meta['trained_n_tasks']}"]
     dynamics = {key: meta[key] for key in ("reward_mode",) if key in meta}
-    configs = [config_for_model(meta, make_config(preset=scale, **dynamics)) for scale in scales]
-    history = dagger(actor, configs, teacher, DAggerConfig(**settings), seed, verbose)
+
+    def configs_of(presets):
+        return [config_for_model(meta, make_config(preset=scale, **dynamics)) for scale in presets]
+
+    history = dagger(actor, configs_of(scales), teacher, DAggerConfig(**settings), seed, verbose,
+                     configs_of(validation_scales), validation_scenarios)
     target = getattr(model.policy, "actor_target", None)
     if target is not None:
         target.load_state_dict(actor.state_dict())

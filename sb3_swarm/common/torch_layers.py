@@ -8,6 +8,8 @@ from torch import nn
 from sb3_swarm.common.observation import NEIGHBOR_TASK_FEATURES, ObservationView
 
 ACTOR_ARCHS = ("per_task", "set", "mlp")
+#: Logit of a padded task slot where a finite value is needed (categorical distributions).
+MASKED_LOGIT = -1e8
 
 
 class ResidualMLP(nn.Module):

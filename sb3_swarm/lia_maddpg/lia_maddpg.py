@@ -14,29 +14,17 @@ from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedul
 from stable_baselines3.common.utils import polyak_update
 from torch.nn import functional as F
 
+from sb3_swarm.common.buffers import JointReplayBuffer, JointReplayMixin, JointSamples
+from sb3_swarm.common.env_config import swarm_config_of
 from sb3_swarm.common.loading import SwarmLoadMixin
 from sb3_swarm.common.metadata import (
     ModelMismatchError,
 )
+from sb3_swarm.common.torch_layers import SwarmActor
 from sb3_swarm.envs.config import SwarmConfig
-from sb3_swarm.lia_maddpg.buffers import JointReplayBuffer, JointReplayMixin, JointSamples
-from sb3_swarm.lia_maddpg.policies import CRITIC_INPUTS, LIACritic, LIAPolicy, SwarmActor
+from sb3_swarm.lia_maddpg.policies import CRITIC_INPUTS, LIACritic, LIAPolicy
 
 SelfLIA_MADDPG = TypeVar("SelfLIA_MADDPG", bound="LIA_MADDPG")
-
-
-def swarm_config_of(env) -> SwarmConfig:
-    """The SwarmConfig of a swarm VecEnv (``make_swarm_vec_env``), or a clear error."""
-    try:
-        config = env.get_attr("config", [0])[0]
-    except (AttributeError, IndexError, TypeError):
-        config = None
-    if not isinstance(config, SwarmConfig):
-        raise ValueError("LIA_MADDPG needs a swarm VecEnv built by make_swarm_vec_env "
-                         "(its sub-envs must expose a SwarmConfig as `config`)")
-    if config.action_type != "continuous":
-        raise ValueError("LIA_MADDPG needs action_type='continuous' (per-task scores)")
-    return config
 
 
 class LIA_MADDPG(SwarmLoadMixin, JointReplayMixin, OffPolicyAlgorithm):
@@ -62,6 +50,11 @@ class LIA_MADDPG(SwarmLoadMixin, JointReplayMixin, OffPolicyAlgorithm):
         actions (MADDPG); ``"commit"``: it follows the same task choices (every robot keeps
         its task), so Q(o_i, a_i) values committing to a_i and differs clearly across tasks
     :param critic_input: ``"lia"``, ``"global_mean"``, ``"joint"`` (plain MADDPG) or ``"none"``
+    :param critic_task_features: the critic also reads the per-task features of the task its
+        action picks (this project's addition; ``False``: the paper's G(o, a, phi(o), phi(a)))
+    :param critic_competition: the critic also reads how many free robots acting on that task
+        are closer to it (this project's addition; not with ``"none"``); ``None``: only with
+        ``"lia"``, as models saved before the option
     :param lia_alpha: nearest neighbours in the related set G_i
     :param lia_beta: exponent of eq. 16 (< 0: closer robots weigh more)
     :param exploration_sigma: std of the Gaussian noise added to the actor's scores each step
@@ -76,6 +69,9 @@ class LIA_MADDPG(SwarmLoadMixin, JointReplayMixin, OffPolicyAlgorithm):
     :param entropy_coefficient: entropy bonus of the ``"expected"`` actor update
     :param logit_regularization: weight of the squared-logit penalty of the actor loss
     :param policy_delay: actor and target updates every ``policy_delay`` critic updates
+    :param actor_learning_starts: timesteps before the actor is updated; until then only the
+        critic learns (for fine-tuning an actor pre-trained by imitation, which updates through
+        an untrained critic would undo)
     :param max_grad_norm: gradient clipping of actor and critic
     :param prioritized_replay: prioritised replay over swarm steps
     :param priority_alpha: priority exponent
@@ -103,12 +99,15 @@ class LIA_MADDPG(SwarmLoadMixin, JointReplayMixin, OffPolicyAlgorithm):
                  batch_size: int = 64, tau: float = 0.01, gamma: float = 0.95,
                  train_freq: int | tuple[int, str] = 1, gradient_steps: int = 1,
                  n_steps: int = 1, bootstrap: str = "policy", critic_input: str = "lia",
+                 critic_task_features: bool = True,
+                 critic_competition: bool | None = None,
                  lia_alpha: int = 10, lia_beta: float = -1.0,
                  exploration_sigma: float = 0.1, episode_noise_sigma: float = 0.0,
                  exploration_epsilon: float = 0.02,
                  actor_update: str = "gumbel", gumbel_temperature: float = 1.0,
                  entropy_coefficient: float = 0.01, logit_regularization: float = 1e-3,
-                 policy_delay: int = 1, max_grad_norm: float = 10.0,
+                 policy_delay: int = 1, actor_learning_starts: int = 0,
+                 max_grad_norm: float = 10.0,
                  prioritized_replay: bool = False, priority_alpha: float = 0.6,
                  priority_beta: float = 0.4, stats_window_size: int = 100,
                  tensorboard_log: str | None = None, policy_kwargs: dict[str, Any] | None = None,
@@ -116,8 +115,11 @@ class LIA_MADDPG(SwarmLoadMixin, JointReplayMixin, OffPolicyAlgorithm):
                  _init_setup_model: bool = True) -> None:
         if critic_input not in CRITIC_INPUTS:
             raise ValueError(f"critic_input={critic_input!r}: must be one of {CRITIC_INPUTS}")
+        if critic_competition and critic_input == "none":
+            raise ValueError("critic_competition counts other robots' actions: it needs "
+                             "critic_input 'lia', 'global_mean' or 'joint', not 'none'")
         if env is not None and not isinstance(env, str):
-            swarm_config_of(env)
+            swarm_config_of(env, type(self).__name__, "continuous")
         super().__init__(policy, env, learning_rate, buffer_size, learning_starts, batch_size,
                          tau, gamma, train_freq, gradient_steps, action_noise=None,
                          replay_buffer_class=JointReplayBuffer, policy_kwargs=policy_kwargs,
@@ -130,6 +132,7 @@ class LIA_MADDPG(SwarmLoadMixin, JointReplayMixin, OffPolicyAlgorithm):
             raise ValueError(f"bootstrap={bootstrap!r}: must be 'policy' or 'commit'")
         self.bootstrap = bootstrap
         self.critic_input = critic_input
+        self.critic_task_features, self.critic_competition = critic_task_features, critic_competition
         self.lia_alpha, self.lia_beta = lia_alpha, lia_beta
         self.exploration_sigma, self.exploration_epsilon = exploration_sigma, exploration_epsilon
         self.episode_noise_sigma = episode_noise_sigma
@@ -140,6 +143,10 @@ class LIA_MADDPG(SwarmLoadMixin, JointReplayMixin, OffPolicyAlgorithm):
         self.entropy_coefficient = entropy_coefficient
         self.logit_regularization = logit_regularization
         self.policy_delay, self.max_grad_norm = policy_delay, max_grad_norm
+        if isinstance(actor_learning_starts, bool) or not isinstance(actor_learning_starts, int) \
+                or actor_learning_starts < 0:
+            raise ValueError(f"actor_learning_starts={actor_learning_starts!r}: must be an integer >= 0")
+        self.actor_learning_starts = actor_learning_starts
         self.prioritized_replay = prioritized_replay
         self.priority_alpha, self.priority_beta = priority_alpha, priority_beta
         if _init_setup_model:
@@ -157,7 +164,9 @@ class LIA_MADDPG(SwarmLoadMixin, JointReplayMixin, OffPolicyAlgorithm):
                               "obs_alpha": obs_alpha,
                               "actor_learning_rate": self.actor_learning_rate,
                               "critic_input": self.critic_input, "lia_alpha": self.lia_alpha,
-                              "lia_beta": self.lia_beta}
+                              "lia_beta": self.lia_beta,
+                              "critic_task_features": self.critic_task_features,
+                              "critic_competition": self.critic_competition}
         if self.critic_input == "joint":
             self.policy_kwargs["n_robots"] = self.swarm_metadata["trained_n_robots"]
         self.replay_buffer_kwargs = {"n_robots": self.n_robots,
@@ -181,7 +190,7 @@ class LIA_MADDPG(SwarmLoadMixin, JointReplayMixin, OffPolicyAlgorithm):
 
     @classmethod
     def _swarm_config_of(cls, env) -> SwarmConfig:
-        return swarm_config_of(env)
+        return swarm_config_of(env, cls.__name__, "continuous")
 
     # ------------------------------------------------------------------ acting
     def _sample_action(self, learning_starts: int, action_noise=None,
@@ -237,6 +246,39 @@ class LIA_MADDPG(SwarmLoadMixin, JointReplayMixin, OffPolicyAlgorithm):
         entropy = -(probs * th.log(probs.clamp_min(1e-8))).sum(-1)
         return (probs * advantage).sum(-1) + self.entropy_coefficient * entropy
 
+    @th.no_grad()
+    def _target_q(self, data: JointSamples, actions: th.Tensor) -> th.Tensor:
+        """(B, N) Bellman targets (eq. 18-19): the target critic at the next step, its context
+        (related sets, eq. 14-16) recomputed from the next positions and the next actions."""
+        next_obs = data.next_observations
+        if self.bootstrap == "commit":
+            next_actions = actions
+        else:
+            next_actions = self._effective_actions(next_obs, self.actor_target(next_obs))
+        next_distances = self.critic_target.geometry(next_obs)
+        next_context = self.critic_target.context(next_obs, next_actions, next_distances)
+        next_onehot = F.one_hot(next_actions, self.view.max_tasks).float()
+        next_q = self.critic_target(next_obs, next_onehot, next_context)
+        # a robot that binds earns nothing more: its own episode ends there
+        continues = self.view.free(next_obs).float() * (1.0 - data.terminated[:, None])
+        return data.rewards + data.discounts[:, None] * continues * next_q
+
+    def _actor_step(self, obs, actions, actions_onehot, distances, free) -> float:
+        """One actor update through the critic (``actor_update``); returns the actor loss."""
+        logits = self.actor.logits(obs)
+        if self.actor_update == "expected":
+            actor_objective = self._expected_q(obs, logits, actions, distances, free)
+        else:
+            actor_objective = self._gumbel_q(obs, logits, actions, actions_onehot, distances, free)
+        finite_logits = logits.masked_fill(~th.isfinite(logits), 0.0)
+        actor_loss = -(actor_objective * free).sum() / free.sum().clamp_min(1.0) \
+            + self.logit_regularization * finite_logits.pow(2).mean()
+        self.actor.optimizer.zero_grad()
+        actor_loss.backward()
+        th.nn.utils.clip_grad_norm_(self.actor.parameters(), self.max_grad_norm)
+        self.actor.optimizer.step()
+        return actor_loss.item()
+
     def train(self, gradient_steps: int, batch_size: int = 64) -> None:
         """Algorithm 1: critic on the Bellman target of eq. 18, actor through the critic."""
         self.policy.set_training_mode(True)
@@ -245,23 +287,11 @@ class LIA_MADDPG(SwarmLoadMixin, JointReplayMixin, OffPolicyAlgorithm):
         for _ in range(gradient_steps):
             self._n_updates += 1
             data: JointSamples = self.replay_buffer.sample(batch_size)
-            obs, next_obs = data.observations, data.next_observations
-            t = self.view.max_tasks
+            obs, t = data.observations, self.view.max_tasks
             free = self.view.free(obs).float()
             actions = self._effective_actions(obs, data.actions)
             actions_onehot = F.one_hot(actions, t).float()
-            with th.no_grad():
-                next_free = self.view.free(next_obs)
-                if self.bootstrap == "commit":
-                    next_actions = actions
-                else:
-                    next_actions = self._effective_actions(next_obs, self.actor_target(next_obs))
-                next_distances = self.critic_target.geometry(next_obs)
-                next_context = self.critic_target.context(next_obs, next_actions, next_distances)
-                next_q = self.critic_target(next_obs, F.one_hot(next_actions, t).float(), next_context)
-                # a robot that binds earns nothing more: its own episode ends there
-                continues = next_free.float() * (1.0 - data.terminated[:, None])
-                target_q = data.rewards + data.discounts[:, None] * continues * next_q
+            target_q = self._target_q(data, actions)
             distances = self.critic.geometry(obs)
             context = self.critic.context(obs, actions, distances)
             q = self.critic(obs, actions_onehot, context)
@@ -279,20 +309,8 @@ class LIA_MADDPG(SwarmLoadMixin, JointReplayMixin, OffPolicyAlgorithm):
                 self.replay_buffer.update_priorities(data.indices, step_td.detach().cpu().numpy())
 
             if self._n_updates % self.policy_delay == 0:
-                logits = self.actor.logits(obs)
-                if self.actor_update == "expected":
-                    actor_objective = self._expected_q(obs, logits, actions, distances, free)
-                else:
-                    actor_objective = self._gumbel_q(obs, logits, actions, actions_onehot,
-                                                     distances, free)
-                finite_logits = logits.masked_fill(~th.isfinite(logits), 0.0)
-                actor_loss = -(actor_objective * free).sum() / free.sum().clamp_min(1.0) \
-                    + self.logit_regularization * finite_logits.pow(2).mean()
-                self.actor.optimizer.zero_grad()
-                actor_loss.backward()
-                th.nn.utils.clip_grad_norm_(self.actor.parameters(), self.max_grad_norm)
-                self.actor.optimizer.step()
-                actor_losses.append(actor_loss.item())
+                if self.num_timesteps >= self.actor_learning_starts:
+                    actor_losses.append(self._actor_step(obs, actions, actions_onehot, distances, free))
                 polyak_update(self.critic.parameters(), self.critic_target.parameters(), self.tau)
                 polyak_update(self.actor.parameters(), self.actor_target.parameters(), self.tau)
 

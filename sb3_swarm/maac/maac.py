@@ -20,17 +20,17 @@ from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedule
 from stable_baselines3.common.utils import polyak_update
 
-from sb3_swarm.common.loading import SwarmLoadMixin
-from sb3_swarm.common.torch_layers import SwarmActor
-from sb3_swarm.envs.config import SwarmConfig
-from sb3_swarm.lia_maddpg.buffers import (
+from sb3_swarm.common.buffers import (
     JointReplayBuffer,
     JointReplayMixin,
     JointSamples,
     uniform_valid_tasks,
 )
+from sb3_swarm.common.env_config import swarm_config_of
+from sb3_swarm.common.loading import SwarmLoadMixin
+from sb3_swarm.common.torch_layers import SwarmActor
+from sb3_swarm.envs.config import SwarmConfig
 from sb3_swarm.maac.policies import ATTENTIONS, AttentionCritic, MAACPolicy
-from sb3_swarm.mappo.mappo import discrete_swarm_config_of
 
 SelfMAAC = TypeVar("SelfMAAC", bound="MAAC")
 
@@ -99,7 +99,7 @@ class MAAC(SwarmLoadMixin, JointReplayMixin, OffPolicyAlgorithm):
         if ent_coef < 0:
             raise ValueError(f"ent_coef={ent_coef!r}: must be >= 0")
         if env is not None and not isinstance(env, str):
-            discrete_swarm_config_of(env, type(self).__name__)
+            swarm_config_of(env, type(self).__name__, "discrete")
         super().__init__(policy, env, learning_rate, buffer_size, learning_starts, batch_size,
                          tau, gamma, train_freq, gradient_steps, action_noise=None,
                          replay_buffer_class=JointReplayBuffer, policy_kwargs=policy_kwargs,
@@ -139,7 +139,7 @@ class MAAC(SwarmLoadMixin, JointReplayMixin, OffPolicyAlgorithm):
 
     @classmethod
     def _swarm_config_of(cls, env) -> SwarmConfig:
-        return discrete_swarm_config_of(env, cls.__name__)
+        return swarm_config_of(env, cls.__name__, "discrete")
 
     # ------------------------------------------------------------------ acting
     def _sample_action(self, learning_starts: int, action_noise=None,

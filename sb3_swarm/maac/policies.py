@@ -26,11 +26,10 @@ from gymnasium import spaces
 from stable_baselines3.common.type_aliases import Schedule
 from torch import nn
 
+from sb3_swarm.common.actor_critic import TargetActorCriticPolicy
 from sb3_swarm.common.observation import ObservationView
-from sb3_swarm.common.torch_layers import ResidualMLP, SwarmActor
+from sb3_swarm.common.torch_layers import MASKED_LOGIT, ResidualMLP, SwarmActor
 from sb3_swarm.lia import nearest_robots, pairwise_distances, related_set
-from sb3_swarm.lia_maddpg.policies import TargetActorCriticPolicy
-from sb3_swarm.mappo.policies import MASKED_LOGIT
 
 ATTENTIONS = ("dense", "lia")
 #: Attention logit of a robot outside the set attended to (finite: no NaN in empty rows).

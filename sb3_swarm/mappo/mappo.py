@@ -26,30 +26,13 @@ from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedul
 from stable_baselines3.common.utils import explained_variance, obs_as_tensor
 from stable_baselines3.common.vec_env import VecEnv, unwrap_vec_normalize
 
+from sb3_swarm.common.env_config import swarm_config_of
 from sb3_swarm.common.loading import SwarmLoadMixin
 from sb3_swarm.common.metadata import check_compatible, make_metadata
 from sb3_swarm.envs.config import SwarmConfig
 from sb3_swarm.mappo.policies import CENTRALIZED_VALUES, MAPPOPolicy, context_size
 
 SelfMAPPO = TypeVar("SelfMAPPO", bound="MAPPO")
-
-
-def discrete_swarm_config_of(env, algo: str = "MAPPO") -> SwarmConfig:
-    """The SwarmConfig of a discrete-action swarm VecEnv, or a clear error."""
-    try:
-        config = env.get_attr("config", [0])[0]
-    except (AttributeError, IndexError, TypeError):
-        config = None
-    if not isinstance(config, SwarmConfig):
-        raise ValueError(f"{algo} needs a swarm VecEnv built by make_swarm_vec_env "
-                         "(its sub-envs must expose a SwarmConfig as `config`)")
-    if config.action_type != "discrete":
-        raise ValueError(f"{algo} needs action_type='discrete' (one task index per robot); "
-                         f"the env has action_type={config.action_type!r}")
-    if env.num_envs % config.n_robots:
-        raise ValueError(f"{algo}: the VecEnv has {env.num_envs} sub-envs, not a multiple of "
-                         f"n_robots={config.n_robots}")
-    return config
 
 
 class MAPPORolloutSamples(NamedTuple):
@@ -154,6 +137,9 @@ class MAPPO(SwarmLoadMixin, PPO):
     :param value_normalization: learn values in normalised units (running mean/std of the
         value targets, PopArt-style output preservation)
     :param value_norm_beta: decay of the normaliser's running moments per rollout
+    :param actor_learning_starts: timesteps before the policy loss is applied; until then only
+        the value function learns (for fine-tuning an actor pre-trained by imitation, whose
+        choices a random value function would otherwise undo)
     :param stats_window_size: episodes averaged in the rollout logs
     :param tensorboard_log: tensorboard folder (None: no logging)
     :param policy_kwargs: extra :class:`MAPPOPolicy` arguments (``hidden``, ``actor_arch``, ...)
@@ -176,7 +162,8 @@ class MAPPO(SwarmLoadMixin, PPO):
                  ent_coef: float = 0.01, vf_coef: float = 0.5, max_grad_norm: float = 0.5,
                  target_kl: float | None = None, centralized_value: str | None = None,
                  lia_alpha: int = 10, lia_beta: float = -1.0, value_normalization: bool = True,
-                 value_norm_beta: float = 0.95, stats_window_size: int = 100,
+                 value_norm_beta: float = 0.95, actor_learning_starts: int = 0,
+                 stats_window_size: int = 100,
                  tensorboard_log: str | None = None, policy_kwargs: dict[str, Any] | None = None,
                  verbose: int = 0, seed: int | None = None, device: th.device | str = "auto",
                  _init_setup_model: bool = True) -> None:
@@ -185,7 +172,7 @@ class MAPPO(SwarmLoadMixin, PPO):
             raise ValueError(f"centralized_value={centralized_value!r}: must be one of "
                              f"{CENTRALIZED_VALUES}")
         if env is not None and not isinstance(env, str):
-            discrete_swarm_config_of(env, type(self).__name__)
+            swarm_config_of(env, type(self).__name__, "discrete")
         with warnings.catch_warnings():
             # PPO's advice on batch_size against n_steps * n_envs does not apply: MAPPO's
             # minibatches are drawn from the free robots' transitions only
@@ -202,6 +189,10 @@ class MAPPO(SwarmLoadMixin, PPO):
         self.lia_alpha, self.lia_beta = lia_alpha, lia_beta
         self.value_normalization = value_normalization
         self.value_norm_beta = value_norm_beta
+        if isinstance(actor_learning_starts, bool) or not isinstance(actor_learning_starts, int) \
+                or actor_learning_starts < 0:
+            raise ValueError(f"actor_learning_starts={actor_learning_starts!r}: must be an integer >= 0")
+        self.actor_learning_starts = actor_learning_starts
         if _init_setup_model:
             self._setup_model()
 
@@ -212,7 +203,7 @@ class MAPPO(SwarmLoadMixin, PPO):
 
     # ------------------------------------------------------------------ setup
     def _check_env(self, env: VecEnv) -> SwarmConfig:
-        config = discrete_swarm_config_of(env, type(self).__name__)
+        config = swarm_config_of(env, type(self).__name__, "discrete")
         normalizer = unwrap_vec_normalize(env)
         if normalizer is not None and getattr(normalizer, "norm_obs", False):
             raise ValueError(f"{type(self).__name__} reads positions and task flags from the raw "
@@ -249,7 +240,7 @@ class MAPPO(SwarmLoadMixin, PPO):
 
     @classmethod
     def _swarm_config_of(cls, env) -> SwarmConfig:
-        return discrete_swarm_config_of(env, cls.__name__)
+        return swarm_config_of(env, cls.__name__, "discrete")
 
     # ------------------------------------------------------------------ rollouts
     def _joint(self, obs: th.Tensor) -> th.Tensor:
@@ -338,6 +329,7 @@ class MAPPO(SwarmLoadMixin, PPO):
 
         entropy_losses, pg_losses, value_losses, clip_fractions = [], [], [], []
         approx_kl_divs: list[float] = []
+        actor_on = self.num_timesteps >= self.actor_learning_starts
         loss = th.zeros(())
         continue_training = True
         for _ in range(self.n_epochs):
@@ -365,7 +357,9 @@ class MAPPO(SwarmLoadMixin, PPO):
                 value_losses.append(value_loss.item())
                 entropy_loss = -th.mean(entropy)
                 entropy_losses.append(entropy_loss.item())
-                loss = policy_loss + self.ent_coef * entropy_loss + self.vf_coef * value_loss
+                loss = self.vf_coef * value_loss
+                if actor_on:
+                    loss = loss + policy_loss + self.ent_coef * entropy_loss
 
                 with th.no_grad():
                     log_ratio = log_prob - data.old_log_prob

@@ -27,12 +27,11 @@ from stable_baselines3.common.type_aliases import Schedule
 from torch import nn
 
 from sb3_swarm.common.observation import ObservationView
-from sb3_swarm.common.torch_layers import ResidualMLP, SwarmActor
+from sb3_swarm.common.torch_layers import MASKED_LOGIT, ResidualMLP, SwarmActor
 from sb3_swarm.lia import aggregate, lia_weights, pairwise_distances, related_set
 
 CENTRALIZED_VALUES = ("global", "lia")
 #: Logit of a padded task slot (finite, so that entropies and log-probabilities stay finite).
-MASKED_LOGIT = -1e8
 
 
 def context_size(centralized_value: str, obs_dim: int, max_tasks: int) -> int:

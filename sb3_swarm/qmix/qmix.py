@@ -14,15 +14,15 @@ from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedul
 from stable_baselines3.common.utils import LinearSchedule, get_parameters_by_name, polyak_update
 from stable_baselines3.common.vec_env import unwrap_vec_normalize
 
-from sb3_swarm.common.loading import SwarmLoadMixin
-from sb3_swarm.envs.config import SwarmConfig
-from sb3_swarm.lia_maddpg.buffers import (
+from sb3_swarm.common.buffers import (
     JointReplayBuffer,
     JointReplayMixin,
     JointSamples,
     uniform_valid_tasks,
 )
-from sb3_swarm.mappo.mappo import discrete_swarm_config_of
+from sb3_swarm.common.env_config import swarm_config_of
+from sb3_swarm.common.loading import SwarmLoadMixin
+from sb3_swarm.envs.config import SwarmConfig
 from sb3_swarm.qmix.policies import QMIXPolicy, masked_q
 
 SelfQMIX = TypeVar("SelfQMIX", bound="QMIX")
@@ -87,7 +87,7 @@ class QMIX(SwarmLoadMixin, JointReplayMixin, OffPolicyAlgorithm):
                  seed: int | None = None, device: th.device | str = "auto",
                  _init_setup_model: bool = True) -> None:
         if env is not None and not isinstance(env, str):
-            discrete_swarm_config_of(env, type(self).__name__)
+            swarm_config_of(env, type(self).__name__, "discrete")
         super().__init__(policy, env, learning_rate, buffer_size, learning_starts, batch_size,
                          tau, gamma, train_freq, gradient_steps, action_noise=None,
                          replay_buffer_class=JointReplayBuffer, policy_kwargs=policy_kwargs,
@@ -129,7 +129,7 @@ class QMIX(SwarmLoadMixin, JointReplayMixin, OffPolicyAlgorithm):
 
     @classmethod
     def _swarm_config_of(cls, env) -> SwarmConfig:
-        config = discrete_swarm_config_of(env, cls.__name__)
+        config = swarm_config_of(env, cls.__name__, "discrete")
         normalizer = unwrap_vec_normalize(env)
         if normalizer is not None and getattr(normalizer, "norm_obs", False):
             raise ValueError(f"{cls.__name__} reads positions and task flags from the raw "

@@ -41,6 +41,7 @@ from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.save_util import load_from_pkl
 from stable_baselines3.common.vec_env import VecEnv, VecFrameStack, VecNormalize
 
+from sb3_swarm.common.imitation import check_imitation_settings, imitate
 from sb3_swarm.common.metadata import make_metadata
 from sb3_swarm.envs.config import ConfigError, SwarmConfig, make_config, parse_preset
 from sb3_swarm.envs.vec_env import make_swarm_vec_env
@@ -258,6 +259,13 @@ class SwarmExperimentManager(ExperimentManager):
                              "whole: use vec_env_wrapper")
 
     def _preprocess_hyperparams(self, hyperparams: dict[str, Any]):
+        # DAgger before RL (sb3_swarm.common.imitation.imitate), not a constructor argument
+        self.imitation = hyperparams.pop("imitation", None)
+        if self.imitation is not None:
+            try:
+                check_imitation_settings(self.imitation)
+            except ValueError as error:
+                raise TrainError(f"{self.config}: {error}") from None
         result = super()._preprocess_hyperparams(hyperparams)
         if not isinstance(self.n_envs, int) or self.n_envs < 1:
             raise TrainError(f"n_envs={self.n_envs!r}: the number of swarm copies must be an integer >= 1")
@@ -416,6 +424,10 @@ class SwarmExperimentManager(ExperimentManager):
         except ValueError:  # not the main thread
             previous = previous_int = None
         try:
+            if self.imitation is not None and self.resume is None:
+                history = imitate(model, seed=self.seed or 0, verbose=self.verbose, **self.imitation)
+                print(f"Imitation of {self.imitation.get('teacher', 'oracle')}: "
+                      f"{history[-1]['samples']} samples, loss {history[-1]['loss']:.3f}")
             model.learn(total, **kwargs)
         except KeyboardInterrupt:
             self.interrupted = True
