@@ -151,9 +151,11 @@ def enjoy(argv: Sequence[str] | None = None) -> dict[str, Any]:
         raise EnjoyError(f"-n {args.n_timesteps}: must be >= 1")
     steps = None if args.n_timesteps is None else math.ceil(args.n_timesteps / config.n_robots)
     out = Path(args.out) if args.out else run / "enjoy.gif"
+    which = "best" if args.load_best else "checkpoint" if args.load_last_checkpoint else "final"
     info = record_episode(str(path), config, args.seed, backend=args.backend, out=out,
                           fps=args.fps, progress=not args.no_progress, max_steps=steps,
-                          episodes=None if steps is not None else 1)
+                          episodes=None if steps is not None else 1,
+                          name=f"{args.algo} ({run.name}, {which} model)")
     for episode in info["episodes"]:
         print(f"scenario {episode['seed']}: {episode['steps']} steps, utility "
               f"{episode['utility']:.2f}, {100 * episode['bound_rate']:.0f} % of the robots bound")

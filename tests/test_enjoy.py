@@ -41,6 +41,11 @@ def test_enjoy_records_the_latest_run(logs, capsys):
     assert f"wrote {gif} ({len(frames)} frames)" in out
     assert len(frames) <= 31  # one episode of at most max_cycles=30 steps: the run's env_kwargs
     assert "scenario 100000:" in out and "[render] enjoy.gif: steps" in out
+    from sb3_swarm.envs import make_config
+    from sb3_swarm.visuals.recording import method_title
+
+    assert method_title(str(run / f"{TINY}.zip"), make_config(preset=TINY)).startswith(
+        f"lia_mappo/{TINY}_2/{TINY} on {TINY}")  # a train run's file named with its run
 
 
 def test_enjoy_flags(logs, tmp_path, capsys):
@@ -56,7 +61,7 @@ def test_enjoy_flags(logs, tmp_path, capsys):
     assert cli_main(["enjoy", "--algo", "lia_mappo", "--env", TINY, "-f", str(logs), "--evaluate", "2",
                      "--no-progress"]) == 0
     table = capsys.readouterr().out
-    assert "| local_auction |" in table and f"| {TINY}+pi |" in table and "NATU:" in table
+    assert "| local_auction |" in table and f"| lia_mappo/{TINY}_2/{TINY}+pi |" in table and "NATU:" in table
     assert run_env_kwargs(first, TINY)["max_cycles"] == 30
 
 

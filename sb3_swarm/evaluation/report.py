@@ -5,6 +5,7 @@ from __future__ import annotations
 import csv
 import io
 import os
+import re
 import tempfile
 from collections.abc import Sequence
 from pathlib import Path
@@ -51,6 +52,9 @@ the robots' task rewards minus their travel / L. +pi: with policy improvement (A
 """
 
 
+RUN_FILE = re.compile(r"best_model|N\d+-M\d+")  # the model files of a train run folder
+
+
 def method_order(methods: Sequence[str]) -> list[str]:
     """``methods`` with the heuristics first, weakest to strongest (the ladder of
     :data:`~sb3_swarm.heuristics.LADDER`, each followed by its ``+pi``), then the others in
@@ -68,7 +72,9 @@ def method_order(methods: Sequence[str]) -> list[str]:
 
 def short_names(methods: Sequence[str]) -> dict[str, str]:
     """A short row label per method: a model path becomes its file name without ``.zip``
-    (with its folders where two models would read the same), ``+pi`` kept."""
+    (with its folders where two models would read the same, and for the files ``sb3-swarm
+    train`` names after the run, ``ALGO/ENV_ID/best_model`` and ``ALGO/ENV_ID/ENV``), ``+pi``
+    kept."""
     models = {}
     for method in methods:
         base = method[: -len(PI_SUFFIX)] if method.endswith(PI_SUFFIX) else method
@@ -78,8 +84,11 @@ def short_names(methods: Sequence[str]) -> dict[str, str]:
     paths = {parts for parts, _ in models.values()}
     others = {method for method in methods if method not in models}
 
+    def label(parts: tuple[str, ...], depth: int) -> str:
+        return "/".join(parts[-max(depth, 3 if RUN_FILE.fullmatch(parts[-1]) else 1):])
+
     def clash(depth: int) -> bool:
-        labels = {"/".join(parts[-depth:]) for parts in paths}
+        labels = {label(parts, depth) for parts in paths}
         return len(labels) < len(paths) or bool(labels & others)
 
     depth = 1
@@ -87,7 +96,7 @@ def short_names(methods: Sequence[str]) -> dict[str, str]:
         depth += 1
     if paths and clash(depth):
         return {method: method for method in methods}
-    return {method: "/".join(models[method][0][-depth:]) + models[method][1]
+    return {method: label(models[method][0], depth) + models[method][1]
             if method in models else method for method in methods}
 
 

@@ -64,11 +64,13 @@ def render_world(world: SwarmWorld, size: int = 480) -> np.ndarray:
     return field_picture(world, size)
 
 
-def method_title(name: str, config: SwarmConfig) -> str:
-    """``name on N30-M5 (30 robots, 5 tasks)``, a model path shortened to its file name."""
+def method_title(name: str, config: SwarmConfig, short: bool = True) -> str:
+    """``name on N30-M5 (30 robots, 5 tasks)``, a model path shortened (``short``) as in
+    ``summary.md``."""
     from sb3_swarm.evaluation.report import short_names
 
-    return (f"{short_names([name])[name]} on N{config.n_robots}-M{config.n_tasks} "
+    shown = short_names([name])[name] if short else name
+    return (f"{shown} on N{config.n_robots}-M{config.n_tasks} "
             f"({config.n_robots} robots, {config.n_tasks} tasks)")
 
 
@@ -141,7 +143,7 @@ def record_episode(policy: Any, config: SwarmConfig, seed: int, backend: str = "
                    out: str | os.PathLike = "run.gif", fps: float = 10, progress: bool = True,
                    max_steps: int | None = None, size: int = 480,
                    world_kwargs: dict[str, Any] | None = None, labels: bool = True,
-                   episodes: int | None = 1) -> dict[str, Any]:
+                   episodes: int | None = 1, name: str | None = None) -> dict[str, Any]:
     """Run ``policy`` on scenario ``seed`` and write every step as a frame of a GIF or MP4.
 
     Parameters
@@ -176,6 +178,8 @@ def record_episode(policy: Any, config: SwarmConfig, seed: int, backend: str = "
         so far, robots bound) and a legend; ``False``: the bare field.
     episodes
         Episodes to record one after the other (``None``: until ``max_steps``).
+    name
+        The method's name in the title (default: the method, a model path shortened).
 
     Returns
     -------
@@ -192,9 +196,9 @@ def record_episode(policy: Any, config: SwarmConfig, seed: int, backend: str = "
     """
     check_backend(backend)
     path = _check_video_arguments(out, fps, max_steps, episodes)
-    policy, run_config, name = resolve_policy(policy, config)
+    policy, run_config, method = resolve_policy(policy, config)
     world = make_world(run_config, backend, **(world_kwargs or {}))
-    title = method_title(name, config)
+    title = method_title(method, config) if name is None else method_title(name, config, short=False)
     cycles = run_config.max_cycles
     budget = (episodes or 1) * cycles if max_steps is None else max_steps
     writer = bar = None
