@@ -199,43 +199,18 @@ def record_episode(policy: Any, config: SwarmConfig, seed: int, backend: str = "
     policy, run_config, method = resolve_policy(policy, config)
     world = make_world(run_config, backend, **(world_kwargs or {}))
     title = method_title(method, config) if name is None else method_title(name, config, short=False)
-    cycles = run_config.max_cycles
-    budget = (episodes or 1) * cycles if max_steps is None else max_steps
-    writer = bar = None
-    done: list[dict[str, Any]] = []
-
-    def frame(scenario: int) -> np.ndarray:
-        picture = render_world(world, size)
-        if not labels:
-            return picture
-        status = status_line(world.snapshot(), cycles, run_config.field_size)
-        return labelled_frame(picture, f"{title}, scenario {scenario}", status,
-                              physics=hasattr(world, "render_rgb"), n_tasks=run_config.n_tasks)
-
+    budget = (episodes or 1) * run_config.max_cycles if max_steps is None else max_steps
+    writer = None
     try:
         writer = _VideoWriter(path, fps)
+        bar = None
         if progress:
             from sb3_swarm.evaluation.progress import Progress
 
             bar = Progress(budget, f"[render] {path.name}: steps", unit="step")
-        steps = 0
-        while episodes is None or len(done) < episodes:
-            scenario = int(seed) + len(done)
-            world.reset(scenario)
-            policy.reset(scenario)
-            writer.append(frame(scenario))
-            while not world.done and steps < budget:
-                obs = world.observe() if policy.needs_obs else None
-                world.step(policy.act(world, obs))
-                writer.append(frame(scenario))
-                steps += 1
-                if bar is not None:
-                    bar.update()
-            done.append({"seed": scenario, "steps": world.step_count,
-                         "utility": float(world.utility().sum()),
-                         "bound_rate": float(world.robot_bound.mean())})
-            if steps >= budget:
-                break
+        frame = _framer(world, size, title if labels else None)
+        done, steps = _play(world, policy, int(seed), episodes, budget,
+                            lambda k: writer.append(frame(k)), bar)
         if bar is not None:
             bar.close()
         writer.finish()
@@ -248,3 +223,43 @@ def record_episode(policy: Any, config: SwarmConfig, seed: int, backend: str = "
             world.close()
     return {"path": path, "frames": writer.frames, "steps": steps, "utility": done[-1]["utility"],
             "bound_rate": done[-1]["bound_rate"], "episodes": done}
+
+
+def _framer(world: SwarmWorld, size: int, title: str | None):
+    """``frame(scenario)``: the world's picture, labelled with ``title`` (``None``: bare)."""
+    cfg = world.config
+
+    def frame(scenario: int) -> np.ndarray:
+        picture = render_world(world, size)
+        if title is None:
+            return picture
+        status = status_line(world.snapshot(), cfg.max_cycles, cfg.field_size)
+        return labelled_frame(picture, f"{title}, scenario {scenario}", status,
+                              physics=hasattr(world, "render_rgb"), n_tasks=cfg.n_tasks)
+
+    return frame
+
+
+def _play(world: SwarmWorld, policy: Any, seed: int, episodes: int | None, budget: int,
+          show, bar) -> tuple[list[dict[str, Any]], int]:
+    """Episodes from scenario ``seed`` on, ``show(scenario)`` after the reset and every step,
+    until ``episodes`` are done or ``budget`` steps in all; each episode's results, the steps."""
+    done: list[dict[str, Any]] = []
+    steps = 0
+    while episodes is None or len(done) < episodes:
+        scenario = seed + len(done)
+        world.reset(scenario)
+        policy.reset(scenario)
+        show(scenario)
+        while not world.done and steps < budget:
+            world.step(policy.act(world, world.observe() if policy.needs_obs else None))
+            show(scenario)
+            steps += 1
+            if bar is not None:
+                bar.update()
+        done.append({"seed": scenario, "steps": world.step_count,
+                     "utility": float(world.utility().sum()),
+                     "bound_rate": float(world.robot_bound.mean())})
+        if steps >= budget:
+            break
+    return done, steps
