@@ -109,25 +109,28 @@ class CBAAPolicy:
 
 
 def auction_slots(world: SwarmWorld, slot_task: np.ndarray, rounds: int) -> np.ndarray:
-    """(N,) slot each robot believes it wins after ``rounds`` CBAA rounds, -1 for none."""
+    """(N,) slot each robot believes it wins after ``rounds`` CBAA rounds, -1 for none.
+
+    ``winning_bid[i, s]`` and ``winner[i, s]`` are what robot i believes of slot s.
+    """
     n, s = world.n_robots, slot_task.size
     rows = np.arange(n)
-    utility = greedy_scores(world, 1.0)  # (N, M): robot i's bid on every slot of task j
-    bids = utility[:, slot_task]
+    utility = greedy_scores(world, 1.0).astype(np.float32)  # robot i's bid on any slot of task j
     starts = np.flatnonzero(np.r_[True, slot_task[1:] != slot_task[:-1]])
     tasks = slot_task[starts]
+    own = utility[:, tasks]  # (N, tasks with room)
     free = ~world.robot_bound
     neighbors, _ = world.neighbors()
-    # each robot hears itself and its valid neighbours (a missing neighbour repeats itself)
-    senders = np.concatenate([rows[:, None], np.where(neighbors >= 0, neighbors, rows[:, None])], 1)
-    winning_bid = np.full((n, s), -np.inf)
+    # each robot hears its valid neighbours (a missing neighbour: itself again)
+    senders = np.where(neighbors >= 0, neighbors, rows[:, None]).T  # (alpha, N)
+    sender_columns = senders[:, :, None].astype(np.int32)
+    winning_bid = np.full((n, s), -np.inf, dtype=np.float32)
     winner = np.full((n, s), -1, dtype=np.int64)
     held = np.full(n, -1, dtype=np.int64)
     for _ in range(rounds):
         # (1) bidding: a free robot without a slot takes, on its best task among those whose
         # weakest-held slot it outbids, that weakest-held slot
         weakest = np.minimum.reduceat(winning_bid, starts, axis=1)  # (N, tasks with room)
-        own = utility[:, tasks]
         outbids = (free & (held < 0))[:, None] & (own > weakest)
         bidders = np.flatnonzero(outbids.any(axis=1))
         if bidders.size:
@@ -135,18 +138,22 @@ def auction_slots(world: SwarmWorld, slot_task: np.ndarray, rounds: int) -> np.n
             on_task = slot_task[None, :] == task[:, None]
             slot = np.argmin(np.where(on_task, winning_bid[bidders], np.inf), axis=1)
             held[bidders] = slot
-            winning_bid[bidders, slot] = bids[bidders, slot]
+            winning_bid[bidders, slot] = utility[bidders, slot_task[slot]]
             winner[bidders, slot] = bidders
-        # (2) consensus: highest bid among the lists heard, ties to the lower robot index
-        heard_bid = winning_bid[senders]  # (N, alpha + 1, S)
-        heard_winner = winner[senders]
-        key = np.where(heard_winner >= 0, heard_bid, -np.inf)
-        top = key.max(axis=1, keepdims=True)
-        candidates = np.where(key == top, np.where(heard_winner >= 0, heard_winner, n), n)
-        winner = candidates.min(axis=1)
-        winner[winner == n] = -1
-        winning_bid = np.where(winner >= 0, top[:, 0], -np.inf)
-        holding = held >= 0
-        lost = holding & (winner[rows, np.maximum(held, 0)] != rows)
+        # (2) consensus: slot by slot, the highest bid among the robot's own list and those
+        # it hears (a tie keeps the earlier list)
+        new_bid = winning_bid.copy()
+        source = np.broadcast_to(rows[:, None], (n, s)).astype(np.int32)  # whose list it is
+        for heard, column in zip(senders, sender_columns):
+            their_bid = winning_bid[heard]
+            better = their_bid > new_bid
+            np.copyto(new_bid, their_bid, where=better)
+            np.copyto(source, column, where=better)
+        new_winner = winner[source, np.arange(s)]
+        lost = (held >= 0) & (new_winner[rows, np.maximum(held, 0)] != rows)
         held[lost] = -1
+        changed = not np.array_equal(new_winner, winner)
+        winning_bid, winner = new_bid, new_winner
+        if not bidders.size and not lost.any() and not changed:
+            break  # a fixed point: further rounds change nothing
     return held
