@@ -109,7 +109,9 @@ def test_shipped_specs_are_valid(monkeypatch):
     assert {a.name for a in session.algorithms} == {a.name for a in paper.algorithms}
     n90 = load_spec("sweeps/session_n90.yml")  # the paper's third scale for the LIA pairs
     assert n90.scales == ("N90-M10",) and n90.eval == session.eval and n90.train == session.train
-    assert {a.name for a in n90.algorithms} == {name for pair in LIA_PAIRS for name in pair}
+    n90_pairs = {("lia_maddpg", "maddpg"), ("lia_mappo", "mappo"), ("lia_maac", "maac")}
+    assert n90_pairs <= {(lia, twin) for lia, twin, _ in LIA_PAIRS}
+    assert {a.name for a in n90.algorithms} == {name for pair in n90_pairs for name in pair}
 
 
 def test_sweep_writes_one_folder_per_run(ci_runs):
@@ -146,8 +148,11 @@ def test_rerun_skips_finished_and_redoes_a_broken_run(ci_runs, tmp_path):
     assert all((runs_dir / k / "done.json").stat().st_mtime_ns == stamps[k] for k in RUNS if k != RUNS[2])
 
 
-def test_a_capped_run_continues_when_its_cap_is_raised(ci_runs, tmp_path):
-    from sb3_swarm.sweep.runner import CAP_SLACK_S, run_is_done
+def test_a_capped_done_json_is_no_result(ci_runs, tmp_path):
+    """done.json files written before caps left runs unfinished: a capped one is redone and the
+    report leaves it out."""
+    from sb3_swarm.report.collect import load_runs
+    from sb3_swarm.sweep.runner import run_is_done
 
     spec, shared = ci_runs
     runs_dir = tmp_path / "runs"
@@ -155,12 +160,12 @@ def test_a_capped_run_continues_when_its_cap_is_raised(ci_runs, tmp_path):
     run = next(r for r in spec.runs() if r.key == RUNS[0])
     done_path = runs_dir / run.key / "done.json"
     done = json.loads(done_path.read_text())
-    cap = run.algo.wall_clock_cap_s
-    for seconds, finished in ((cap, True), (cap - 2 * CAP_SLACK_S, False)):
-        done_path.write_text(json.dumps({**done, "capped": True, "train_wall_clock_s": seconds}))
-        assert run_is_done(spec, runs_dir, run) is finished, seconds
-    done_path.write_text(json.dumps({**done, "capped": False, "train_wall_clock_s": 1.0}))
     assert run_is_done(spec, runs_dir, run)
+    done_path.write_text(json.dumps({**done, "capped": True}))
+    assert not run_is_done(spec, runs_dir, run)
+    assert run.key in load_runs(runs_dir).incomplete
+    done_path.write_text(json.dumps({**done, "train_env_kwargs": {"obs_layout": "v1"}}))
+    assert not run_is_done(spec, runs_dir, run), "trained with other env_kwargs than the spec's"
 
 
 def _wait_for(predicate, timeout, what):
@@ -194,6 +199,43 @@ def _start_one_run_sweep(tmp_path, budget, every):
                              stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
                              preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     return sweep, spec_path, runs_dir, runs_dir / "lia_maddpg" / "N6-M2" / "seed0"
+
+
+def test_the_wall_clock_cap_leaves_a_run_unfinished_and_the_next_sweep_resumes_it(tmp_path, monkeypatch):
+    from sb3_swarm.report.collect import load_runs
+    from sb3_swarm.sweep import runner
+
+    algorithms = yaml.safe_load(CI_SPEC.read_text())["algorithms"]
+    entry = {**algorithms["lia_maddpg"], "conf": str(ROOT / algorithms["lia_maddpg"]["conf"]), "budget": 900}
+    spec = load_spec(write_spec(tmp_path, seeds=[0], algorithms={"lia_maddpg": entry}, scalability=None,
+                                train={"eval_freq": 300, "eval_episodes": 1, "save_freq": 300}))
+    run, runs_dir = spec.runs()[0], tmp_path / "runs"
+    folder = runs_dir / run.key
+    real_launch = runner._launch
+
+    def capped_launch(command, where, cap_s):
+        """What the cap does (SIGTERM), as soon as the first checkpoint is there."""
+        with open(where / "train.log", "a") as log:
+            process = subprocess.Popen(command, stdout=log, stderr=subprocess.STDOUT)
+        _wait_for(lambda: list(where.glob("train/*/*/checkpoints/LATEST")), 120, "a checkpoint")
+        process.send_signal(signal.SIGTERM)
+        return process.wait(timeout=120), True
+
+    monkeypatch.setattr(runner, "_launch", capped_launch)
+    outcome = runner.execute_run(spec, str(runs_dir), run)
+    assert outcome["status"] == "unfinished" and "wall-clock cap" in outcome["error"], outcome
+    assert "run the sweep again to resume it" in outcome["error"]
+    assert read_done(folder) is None and not (folder / "trained.json").exists()
+    assert not runner.run_is_done(spec, runs_dir, run) and load_runs(runs_dir).incomplete == [run.key]
+    stopped_at = json.loads((folder / "unfinished.json").read_text())
+    assert 0 < stopped_at["timesteps"] < 900 and stopped_at["train_wall_clock_s"] > 0
+    monkeypatch.setattr(runner, "_launch", real_launch)
+    assert runner.execute_run(spec, str(runs_dir), run)["status"] == "done"
+    done = read_done(folder)
+    assert done["resumed"] and "--resume" in done["command"] and not done["capped"]
+    assert done["timesteps"] == 900 and done["train_wall_clock_s"] > stopped_at["train_wall_clock_s"]
+    assert not (folder / "unfinished.json").exists()
+    assert str(ROOT) not in done["command"] and sys.executable not in done["command"]
 
 
 def test_killed_worker_loses_only_its_run(tmp_path):

@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from sb3_swarm.envs.config import parse_preset
-from sb3_swarm.sweep.runner import DONE, HEURISTICS_DIR
+from sb3_swarm.sweep.runner import DONE, HEURISTICS_DIR, portable_command
 from sb3_swarm.zoo.callbacks import EVALUATIONS_FILE
 
 
@@ -42,7 +42,8 @@ class Run:
 
 @dataclass
 class RunsDir:
-    """Everything finished in a runs dir; ``incomplete`` lists the folders without done.json."""
+    """Everything finished in a runs dir; ``incomplete`` lists the folders without a result (no
+    done.json, or one of a run stopped by its wall-clock cap)."""
 
     root: Path
     runs: list[Run] = field(default_factory=list)
@@ -99,6 +100,8 @@ def load_runs(root: str | Path) -> RunsDir:
         try:
             done = json.loads((folder / DONE).read_text())
         except (OSError, ValueError):
+            done = None
+        if done is None or done.get("capped"):  # a capped run is unfinished, not a result
             result.incomplete.append(str(folder.relative_to(root)))
             continue
         evals = {scale: read_evaluation(root, folder / "eval" / scale) for scale in done["eval_scales"]}
@@ -117,17 +120,17 @@ def load_runs(root: str | Path) -> RunsDir:
 def copy_inputs(root: str | Path, dest: str | Path) -> Path:
     """Copy what :func:`load_runs` reads from ``root`` (not the models) into ``dest``.
 
-    The finished runs' ``done.json``, evaluation CSVs and validation curves and the heuristics'
-    evaluations, so that a report can ship with the data it was made from. ``dest`` is
-    replaced as a whole: built beside it, then swapped in.
+    The finished runs' ``done.json`` (their ``command`` without the paths of this machine),
+    evaluation CSVs and validation curves and the heuristics' evaluations, so that a report can
+    ship with the data it was made from. ``dest`` is replaced as a whole: built beside it, then
+    swapped in.
     """
     runs = load_runs(root)
     dest = Path(dest).resolve()
     if dest == runs.root or runs.root in dest.parents:
         raise ValueError(f"{dest} is inside the runs dir {runs.root}: copy the data elsewhere")
     folders = [Path(e.folder) for e in runs.heuristics.values()]
-    files = [Path(run.folder) / DONE for run in runs.runs]
-    files += [Path(run.folder) / run.done["zoo_run"] / EVALUATIONS_FILE
+    files = [Path(run.folder) / run.done["zoo_run"] / EVALUATIONS_FILE
               for run in runs.runs if run.curve is not None]
     folders += [Path(e.folder) for run in runs.runs for e in run.evals.values()]
     building = dest.with_name(f".{dest.name}.{os.getpid()}.tmp")
@@ -138,6 +141,9 @@ def copy_inputs(root: str | Path, dest: str | Path) -> Path:
     for file in files:
         (building / file).parent.mkdir(parents=True, exist_ok=True)
         shutil.copyfile(runs.root / file, building / file)
+    for run in runs.runs:
+        done = {**run.done, "command": portable_command(run.done["command"])}
+        (building / run.folder / DONE).write_text(json.dumps(done, indent=2, sort_keys=True) + "\n")
     old = dest.with_name(f".{dest.name}.{os.getpid()}.old")
     if dest.exists():
         os.replace(dest, old)

@@ -3,7 +3,8 @@
 - I: every method per training scale (NATU, NATC, DR as the share of scenarios in which the
   method is the best of all methods but the oracle, per training seed), the heuristics in the
   ladder's order (:data:`~sb3_swarm.heuristics.LADDER`, weakest to strongest);
-- II: LIA vs its no-LIA twin (DR pairwise: the share of scenarios it beats the twin);
+- II: LIA vs its no-LIA twin (DR pairwise: the share of scenarios it beats the twin), each pair
+  with the critic inputs both get besides LIA (:data:`LIA_PAIRS`);
 - III: models run at scales they were not trained at, against greedy (DR vs greedy), beside
   the heuristics at each scale;
 - IV: with and without policy improvement (DR pairwise: ``+pi`` against the policy alone).
@@ -26,8 +27,15 @@ from sb3_swarm.evaluation.report import method_order
 from sb3_swarm.heuristics import LADDER
 from sb3_swarm.report.collect import Evaluation, RunsDir
 
-#: (LIA method, its no-LIA twin) of Table II.
-LIA_PAIRS = (("lia_maddpg", "maddpg"), ("lia_mappo", "mappo"), ("lia_maac", "maac"))
+#: (LIA method, its no-LIA twin, the critic inputs of the two besides LIA) of Table II: a pair
+#: differs by LIA alone unless its inputs say otherwise.
+LIA_PAIRS = (
+    ("lia_maddpg_paper", "maddpg_paper", "neither extra input (the paper's critic)"),
+    ("lia_maddpg", "maddpg_extra", "both extra inputs (chosen task's features, closer competitors)"),
+    ("lia_maddpg", "maddpg", "unequal: the chosen task's features; closer competitors for LIA only"),
+    ("lia_mappo", "mappo", "the same (o_i and the aggregate or pooled state)"),
+    ("lia_maac", "maac", "the same (the chosen task's features)"),
+)
 BASELINES = LADDER  # the heuristics' rows, weakest to strongest
 REFERENCE = "oracle"  # DR leaves it out of the contest (DESIGN §6)
 BOOTSTRAP_SEED = 0
@@ -177,14 +185,18 @@ def _pairwise_rows(table: Table, scale: str, pairs: list[tuple[str, dict, str, d
 
 def table_two(runs: RunsDir, reps: int) -> Table | None:
     """Table II: each LIA method against its no-LIA twin, at each training scale."""
-    table = Table("II", "LIA against no LIA (DR: pairwise, LIA method vs its twin)",
-                  ["scale", "method", "seeds", "NATU", "NATC", "DR"])
+    table = Table("II", "LIA against no LIA, with the critic inputs both get besides LIA (DR: "
+                  "pairwise, LIA method vs its twin)",
+                  ["scale", "method", "seeds", "NATU", "NATC", "DR", "critic inputs"])
     for scale in runs.train_scales():
-        for lia, twin in LIA_PAIRS:
+        for lia, twin, inputs in LIA_PAIRS:
             mine, theirs = runs.seeds(lia, scale), runs.seeds(twin, scale)
             if mine and theirs:
+                start = len(table.rows)
                 _pairwise_rows(table, scale, [(lia, {s: r.evals[scale] for s, r in mine.items()}, twin,
                                                {s: r.evals[scale] for s, r in theirs.items()})], reps)
+                for row in table.rows[start:]:
+                    row.append(inputs)
                 table.sources += [r.folder for r in (*mine.values(), *theirs.values())]
     return table if table.rows else None
 
@@ -236,7 +248,7 @@ def table_four(runs: RunsDir, reps: int) -> Table | None:
 
 
 TABLES = {"I": (table_one, "no finished runs"),
-          "II": (table_two, "no LIA / no-LIA pair (" + ", ".join(f"{a} + {b}" for a, b in LIA_PAIRS)
+          "II": (table_two, "no LIA / no-LIA pair (" + ", ".join(f"{a} + {b}" for a, b, _ in LIA_PAIRS)
                  + ") trained at the same scale"),
           "III": (table_three, "no run was evaluated at a scale other than its own (scalability entries)"),
           "IV": (table_four, "no finished runs")}

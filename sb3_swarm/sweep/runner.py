@@ -9,12 +9,17 @@ A run's folder ``RUNS/<algo>/<scale>/seed<k>/`` holds::
     train.log                the launcher's output, appended per attempt
     model.zip                the evaluated model (best_model.zip, else the final one)
     trained.json             what training did (command, timesteps, wall-clock), once it ended
+    unfinished.json          while a run stopped by its wall-clock cap waits to be resumed
     eval/<scale>/            scenarios.csv, summary.csv, summary.md (methods <algo>, <algo>+pi)
     done.json                written last: budget, timesteps, wall-clock, command
 
-A folder without a valid ``done.json`` is redone: training resumes from the launcher's latest
-checkpoint if there is one (``sb3-swarm train --resume``), is skipped if it had ended
-(``trained.json``), and starts afresh otherwise. The heuristics are evaluated once per scale into
+A run's budget is timesteps; its wall-clock cap is a safety net. A run stopped by the cap is
+checkpointed and left *unfinished* (no ``done.json``: nothing of it is reported; ``unfinished.json``
+says how far it got), and the next invocation resumes it. A folder without a valid ``done.json``
+is redone: training resumes from the launcher's latest checkpoint if there is one
+(``sb3-swarm train --resume``), is skipped if it had ended (``trained.json``), and starts afresh
+otherwise. A ``done.json`` marked ``capped`` (written before caps left runs unfinished) is not a
+result either: such a run is redone. The heuristics are evaluated once per scale into
 ``RUNS/heuristics/<scale>/``.
 """
 
@@ -43,15 +48,18 @@ from sb3_swarm.zoo.checkpoint import CHECKPOINTS, LATEST, CheckpointError, read_
 
 DONE = "done.json"
 TRAINED = "trained.json"
+UNFINISHED = "unfinished.json"
 HEURISTICS_DIR = "heuristics"
-#: A capped run whose training took this much less than the spec's cap is continued.
-CAP_SLACK_S = 60.0
 #: Seconds a capped launcher gets to write its checkpoint after SIGTERM.
 TERM_GRACE_S = 120
 
 
 class RunFailed(RuntimeError):
     """A run could not finish; the message says why, in one line."""
+
+
+class RunUnfinished(RuntimeError):
+    """A run was stopped by its wall-clock cap and checkpointed; the next sweep resumes it."""
 
 
 def run_folder(runs_dir: Path, run: RunSpec) -> Path:
@@ -76,19 +84,15 @@ def _eval_settings(spec: SweepSpec) -> dict[str, Any]:
     return {**spec.eval, "env_kwargs": spec.env_kwargs}
 
 
-def cap_was_raised(record: dict[str, Any], run: RunSpec) -> bool:
-    """Whether a run stopped by its wall-clock cap has time left under the spec's (raised) cap."""
-    return bool(record.get("capped")) and \
-        record.get("train_wall_clock_s", 0.0) + CAP_SLACK_S < run.algo.wall_clock_cap_s
-
-
 def run_is_done(spec: SweepSpec, runs_dir: Path, run: RunSpec) -> bool:
-    """Whether the run finished with the spec's budget, evaluation settings, scales and cap."""
+    """Whether the run trained to the spec's budget (not stopped by a cap) with its training
+    env_kwargs, and was evaluated with the spec's settings at its scales."""
     done = read_done(run_folder(runs_dir, run))
     return (done is not None and done.get("budget") == run.algo.budget[run.scale]
+            and not done.get("capped")
+            and done.get("train_env_kwargs", {}) == run.algo.env_kwargs
             and done.get("eval") == _eval_settings(spec)
-            and set(run.eval_scales) <= set(done.get("eval_scales", []))
-            and not cap_was_raised(done, run))
+            and set(run.eval_scales) <= set(done.get("eval_scales", [])))
 
 
 def heuristics_are_done(spec: SweepSpec, runs_dir: Path, scale: str) -> bool:
@@ -144,8 +148,9 @@ def train_command(spec: SweepSpec, run: RunSpec, folder: Path) -> list[str]:
                "--eval-freq", str(spec.train["eval_freq"]),
                "--eval-episodes", str(spec.train["eval_episodes"]),
                "--save-freq", str(spec.train["save_freq"])]
-    if spec.env_kwargs:
-        command += ["--env-kwargs", *_option_values(spec.env_kwargs)]
+    env_kwargs = {**spec.env_kwargs, **algo.env_kwargs}
+    if env_kwargs:
+        command += ["--env-kwargs", *_option_values(env_kwargs)]
     if algo.hyperparams:
         command += ["-params", *_option_values(algo.hyperparams)]
     return command
@@ -213,54 +218,84 @@ def _last_line(path: Path) -> str:
     return lines[-1].strip() if lines else "(no output)"
 
 
+def portable_command(command: list[str] | str, root: Path | None = None) -> str:
+    """``command`` as a shell line without this machine's paths: the interpreter as ``python``,
+    paths under ``root`` (default: the working directory) relative to it."""
+    words = shlex.split(command) if isinstance(command, str) else list(command)
+    root = Path(root or os.getcwd()).resolve()
+
+    def relative(word: str) -> str:
+        if word == sys.executable or Path(word).name.startswith("python") and os.path.isabs(word):
+            return "python"
+        if os.path.isabs(word) and Path(word).is_relative_to(root):
+            return str(Path(word).relative_to(root))
+        return word
+
+    return shlex.join(relative(word) for word in words)
+
+
+def _unfinished(folder: Path) -> dict[str, Any]:
+    try:
+        return json.loads((folder / UNFINISHED).read_text())
+    except (OSError, ValueError):
+        return {}
+
+
 def train_run(spec: SweepSpec, run: RunSpec, folder: Path) -> dict[str, Any]:
-    """Train (or resume, or skip training of) ``run``; return what ``done.json`` records of it."""
+    """Train (or resume, or skip training of) ``run``; return what ``done.json`` records of it.
+
+    Raises :class:`RunUnfinished` when the wall-clock cap stopped it (checkpointed, resumable).
+    """
     trained = folder / TRAINED
     previous = json.loads(trained.read_text()) if trained.is_file() else None
-    if previous is not None and (folder / "model.zip").is_file() and not cap_was_raised(previous, run):
+    if previous is not None and (folder / "model.zip").is_file() and not previous.get("capped"):
         return previous  # trained already; only the evaluation was lost
     train_dir = folder / "train"
     zoo = _zoo_run(train_dir, run)
     resumed = zoo is not None and (zoo / CHECKPOINTS / LATEST).is_file()
-    # a capped run continued under a raised cap: its earlier training time counts against the cap
-    spent = previous.get("train_wall_clock_s", 0.0) if resumed and previous is not None else 0.0
+    # the training time of earlier attempts (stopped by the cap) counts in the run's wall-clock
+    spent = _unfinished(folder).get("train_wall_clock_s", 0.0) if resumed else 0.0
     if resumed:
         command = [sys.executable, "-m", "sb3_swarm.train", "--resume", str(zoo)]
     else:
         shutil.rmtree(train_dir, ignore_errors=True)
         command = train_command(spec, run, folder)
     start = time.perf_counter()
-    rc, capped = _launch(command, folder, max(run.algo.wall_clock_cap_s - spent, CAP_SLACK_S))
+    rc, capped = _launch(command, folder, run.algo.wall_clock_cap_s)
     seconds = spent + time.perf_counter() - start
     zoo = _zoo_run(train_dir, run)
     if not (rc == 0 or (capped and rc == 130)) or zoo is None:
         raise RunFailed(f"training exited with status {rc}: {_last_line(folder / 'train.log')} "
                         f"(see {folder / 'train.log'})")
-    timesteps = run.algo.budget[run.scale]
-    candidates = [("best_model.zip", zoo / "best_model.zip"), ("final", zoo / f"{run.scale}.zip")]
+    budget = run.algo.budget[run.scale]
     if capped:
         try:
-            checkpoint = read_checkpoint(zoo)
+            timesteps = int(read_checkpoint(zoo).manifest["num_timesteps"])
         except CheckpointError as error:
             raise RunFailed(f"stopped by the wall-clock cap without a usable checkpoint: {error}") from None
-        timesteps = int(checkpoint.manifest["num_timesteps"])
-        candidates.append(("checkpoint", checkpoint.model_path))
+        _write_json(folder / UNFINISHED, {"timesteps": timesteps, "budget": budget,
+                                          "train_wall_clock_s": round(seconds, 1)})
+        raise RunUnfinished(f"stopped by its wall-clock cap ({run.algo.wall_clock_cap_s:.0f} s) at "
+                            f"{timesteps} of {budget} timesteps and checkpointed: run the sweep "
+                            f"again to resume it")
+    candidates = [("best_model.zip", zoo / "best_model.zip"), ("final", zoo / f"{run.scale}.zip")]
     source, model = next(((name, path) for name, path in candidates if path.is_file()), (None, None))
     if model is None:
         raise RunFailed(f"training left no model in {zoo}")
     _atomic_copy(model, folder / "model.zip")
-    record = {"command": shlex.join(command), "resumed": resumed, "capped": capped,
-              "timesteps": timesteps, "train_wall_clock_s": round(seconds, 1), "model_source": source,
+    record = {"command": portable_command(command), "resumed": resumed, "capped": False,
+              "timesteps": budget, "train_wall_clock_s": round(seconds, 1), "model_source": source,
               "zoo_run": str(zoo.relative_to(folder))}
     _write_json(folder / TRAINED, record)
+    (folder / UNFINISHED).unlink(missing_ok=True)
     return record
 
 
 def execute_run(spec: SweepSpec, runs_dir: str, run: RunSpec) -> dict[str, Any]:
     """Do one run (the Ray task): train, evaluate at each of its scales, write ``done.json``.
 
-    Returns ``{"key", "status": "done" | "failed", "error"?, "wall_clock_s"}``; a worker that
-    dies returns nothing and its folder stays incomplete.
+    Returns ``{"key", "status": "done" | "unfinished" | "failed", "error"?, "wall_clock_s"}``;
+    a worker that dies returns nothing and its folder stays incomplete.
     """
     import torch
 
@@ -283,11 +318,12 @@ def execute_run(spec: SweepSpec, runs_dir: str, run: RunSpec) -> dict[str, Any]:
         labels = {model: run.algo.name, f"{model}+pi": f"{run.algo.name}+pi"}
         for scale in run.eval_scales:
             _evaluate([model, f"{model}+pi"], labels, spec, scale, folder / "eval" / scale)
-    except (RunFailed, ValueError, OSError) as error:
-        return {"key": run.key, "status": "failed", "error": str(error),
-                "wall_clock_s": round(time.perf_counter() - start, 1)}
+    except (RunFailed, RunUnfinished, ValueError, OSError) as error:
+        return {"key": run.key, "status": "unfinished" if isinstance(error, RunUnfinished) else "failed",
+                "error": str(error), "wall_clock_s": round(time.perf_counter() - start, 1)}
     record.update({"algo": run.algo.name, "scale": run.scale, "seed": run.seed,
-                   "budget": run.algo.budget[run.scale], "eval": _eval_settings(spec),
+                   "budget": run.algo.budget[run.scale], "train_env_kwargs": run.algo.env_kwargs,
+                   "eval": _eval_settings(spec),
                    "eval_scales": list(run.eval_scales),
                    "eval_wall_clock_s": round(time.perf_counter() - eval_start, 1),
                    "finished": time.strftime("%Y-%m-%dT%H:%M:%S")})

@@ -13,9 +13,11 @@ A spec looks like::
       lia_maddpg:
         conf: zoo_configs/lia_maddpg.yml
         budget: {N30-M5: 90000, N60-M10: 420000}   # timesteps (or one int for every scale)
-        wall_clock_cap_s: 3600                      # per run (per attempt)
+        wall_clock_cap_s: 3600       # per attempt: a safety net; a capped run is left unfinished
         conf_entry: N30-M5           # optional: the yaml entry for scales it has no entry for
         hyperparams: {}              # optional: -params overrides
+        env_kwargs: {}               # optional: SwarmConfig overrides for its training only (a
+                                     # model is evaluated with its own observation fields)
     scalability:                     # trained at train_scale, also evaluated at run_scales
       - {train_scale: N60-M10, run_scales: [N30-M5, N100-M8, N300-M10]}
         # optional in an entry: algorithms: [lia_maddpg, ...] (default: every algorithm)
@@ -38,7 +40,7 @@ from sb3_swarm.evaluation.methods import HEURISTICS
 
 TOP_KEYS = {"name", "seeds", "scales", "env_kwargs", "heuristics", "train", "eval", "algorithms",
             "scalability"}
-ALGO_KEYS = {"conf", "budget", "wall_clock_cap_s", "conf_entry", "hyperparams"}
+ALGO_KEYS = {"conf", "budget", "wall_clock_cap_s", "conf_entry", "hyperparams", "env_kwargs"}
 TRAIN_DEFAULTS = {"eval_freq": 25_000, "eval_episodes": 5, "save_freq": -1}
 EVAL_DEFAULTS = {"scenarios": 100, "first_seed": HELD_OUT_FIRST_SEED}
 
@@ -57,6 +59,7 @@ class AlgorithmSpec:
     wall_clock_cap_s: float
     conf_entry: str | None = None
     hyperparams: dict[str, Any] = field(default_factory=dict)
+    env_kwargs: dict[str, Any] = field(default_factory=dict)  # for training, over the spec's
 
 
 @dataclass(frozen=True)
@@ -192,7 +195,12 @@ def _algorithm(path: Path, name: Any, entry: Any, scales: tuple[str, ...]) -> Al
         raise _fail(path, f"{where}.conf", f"{conf} has no entry for {lacking}: add one or set "
                                            f"conf_entry")
     hyperparams = _mapping(path, f"{where}.hyperparams", entry.get("hyperparams"))
-    return AlgorithmSpec(name, conf, budget, float(cap), conf_entry, hyperparams)
+    env_kwargs = _mapping(path, f"{where}.env_kwargs", entry.get("env_kwargs"))
+    try:
+        make_config(preset=scales[0], **env_kwargs)
+    except ConfigError as error:
+        raise _fail(path, f"{where}.env_kwargs", str(error)) from None
+    return AlgorithmSpec(name, conf, budget, float(cap), conf_entry, hyperparams, env_kwargs)
 
 
 def load_spec(path: str | Path) -> SweepSpec:

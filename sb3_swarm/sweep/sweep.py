@@ -26,10 +26,12 @@ from sb3_swarm.sweep.spec import SweepSpec
 
 @dataclass
 class SweepResult:
-    """What a sweep did: keys of the runs skipped, done and failed (with the reason)."""
+    """What a sweep did: keys of the runs skipped and done, those stopped by their wall-clock
+    cap (``unfinished``: checkpointed, resumed by the next sweep) and those failed, with why."""
 
     skipped: list[str] = field(default_factory=list)
     done: list[str] = field(default_factory=list)
+    unfinished: dict[str, str] = field(default_factory=dict)
     failed: dict[str, str] = field(default_factory=dict)
 
 
@@ -114,6 +116,9 @@ def run_sweep(spec: SweepSpec, runs_dir: str | Path, ray_address: str | None = N
             if outcome["status"] == "done":
                 result.done.append(key)
                 log(f"done   {key} ({outcome['wall_clock_s']:.0f} s)")
+            elif outcome["status"] == "unfinished":
+                result.unfinished[key] = outcome["error"]
+                log(f"UNFINISHED {key}: {outcome['error']}")
             else:
                 result.failed[key] = outcome["error"]
                 log(f"FAILED {key}: {outcome['error']}")
