@@ -64,15 +64,53 @@ def test_bound_dominates_any_executed_utility():
             assert run_episode(policy, world, seed)["utility"] <= bound + 1e-9
 
 
-def test_policy_improvement_deterministic_and_probability_range():
+def test_policy_improvement_deterministic_and_eq_26():
     cfg = make_config(n_robots=15, n_tasks=3)
     world = SwarmWorld(cfg)
     a = run_episode(PolicyImprovement(RandomPolicy()), world, 4)
     b = run_episode(PolicyImprovement(RandomPolicy()), world, 4)
     assert a == b
     world.reset(0)
-    delta = deviation_probability(world, np.zeros(15, dtype=int))
-    assert np.all((delta >= 0) & (delta <= 1))
+    for _ in range(30):  # robots with targets, some bound (tasks lose room)
+        world.step(GreedyPolicy("utility").act(world, None))
+    choices = np.random.default_rng(0).integers(0, 3, 15)
+    delta = deviation_probability(world, choices)
+    snap = world.snapshot()
+    room = np.maximum(snap["capacity"] - snap["task_bound"], 0)
+    apart = np.linalg.norm(snap["robot_pos"][:, None] - snap["robot_pos"][None], axis=-1)
+    for i in range(15):  # eq. 26 by hand: alpha = 10 nearest others, beta = those heading for j
+        nearest = [k for k in np.lexsort((np.arange(15), apart[i])) if k != i][:cfg.alpha]
+        same = sum(snap["robot_target"][k] == choices[i] for k in nearest)
+        assert np.isclose(delta[i], np.exp(-room[choices[i]] * (len(nearest) - same))), i
+    assert np.any((delta > 1e-3) & (delta < 1)), delta  # not all 0 or 1
+
+
+def test_scenarios_without_a_positive_bound_are_counted_and_said():
+    from sb3_swarm.evaluation.evaluate import UndefinedNatuWarning
+
+    config = make_config(n_robots=3, n_tasks=1, max_cycles=1)  # one step: rarely any binding
+    with pytest.warns(UndefinedNatuWarning, match=r"(\d+) of 6 scenarios have U\* <= 0") as caught:
+        rows, summary = evaluate_methods(["greedy"], config, n_scenarios=6)
+    excluded = int(str(caught[0].message).split()[0])
+    assert excluded > 0 and summary[0]["natu_excluded"] == excluded
+    assert sum(np.isnan(row["natu"]) for row in rows) == excluded
+
+
+def test_a_wrong_algo_prefix_is_one_line_naming_both(tmp_path, capsys):
+    from stable_baselines3 import DQN
+
+    from sb3_swarm import make_swarm_vec_env
+
+    argv = ["evaluate", "--env", "N30-M5", "--scenarios", "1", "--methods"]
+    assert main([*argv, "dqn:policies/lia_maddpg-N60-M10.zip"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "\n" not in err and "asks for dqn" in err and "written by lia_maddpg" in err, err
+    plain = tmp_path / "plain_dqn.zip"  # SB3's own save: no swarm metadata
+    DQN("MlpPolicy", make_swarm_vec_env(n_robots=4, n_tasks=2, action_type="discrete"),
+        learning_starts=0).save(plain)
+    assert main([*argv, f"ppo:{plain}"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "\n" not in err and "as ppo" in err and "stable_baselines3.dqn" in err, err
 
 
 def test_negative_scenarios_rejected():

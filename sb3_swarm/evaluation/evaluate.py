@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 
 from sb3_swarm.envs.backends import check_backend, make_world
@@ -18,6 +20,10 @@ SCENARIO_COLUMNS = ("scenario", "seed", "method", "utility", "natu", "natc", "bo
 SUMMARY_COLUMNS = ("method", "n_robots", "n_tasks", "scenarios", "utility_mean", "natu_mean",
                    "natu_std", "natc_mean", "natc_std", "bound_rate_mean", "overfull_mean", "dr",
                    "dr_vs_greedy")
+
+
+class UndefinedNatuWarning(UserWarning):
+    """Some scenarios have U* <= 0, so no NATU; they are counted and left out of its means."""
 
 
 def run_episode(policy: SwarmPolicy, world: SwarmWorld, seed: int) -> dict[str, float]:
@@ -69,6 +75,10 @@ def evaluate_methods(methods: list, config: SwarmConfig, n_scenarios: int = 100,
     backend, world_kwargs
         ``"numpy"`` or ``"pybullet"`` (physics-integrated motion; ``world_kwargs`` such as
         ``accel_limit`` and ``collisions`` go to it). U* always comes from the scenario itself.
+
+    A scenario with U* <= 0 (no robot can bind with a positive utility) has no NATU: it is
+    left out of ``natu_mean`` / ``natu_std``, counted in each summary row's ``natu_excluded``,
+    and a :class:`UndefinedNatuWarning` says so.
     """
     if not isinstance(n_scenarios, (int, np.integer)) or n_scenarios < 1:
         raise ValueError(f"n_scenarios={n_scenarios!r}: must be an integer >= 1")
@@ -93,6 +103,12 @@ def evaluate_methods(methods: list, config: SwarmConfig, n_scenarios: int = 100,
         resolved.append(("greedy", policy, make(run_config)))
     seeds = [int(first_seed) + k for k in range(int(n_scenarios))]
     bounds = scenario_bounds(config, seeds)
+    unbounded = [seed for seed, bound in zip(seeds, bounds) if not bound > 0]
+    if unbounded:
+        warnings.warn(f"{len(unbounded)} of {len(seeds)} scenarios have U* <= 0 (no robot can bind "
+                      f"with a positive utility): no NATU, left out of the NATU means (seeds "
+                      f"{', '.join(map(str, unbounded[:10]))}{', ...' if len(unbounded) > 10 else ''})",
+                      UndefinedNatuWarning, stacklevel=2)
     rows = []
     bar = Progress(len(seeds), "[evaluate] scenarios", unit="scenario") if progress else None
     for k, seed in enumerate(seeds):
@@ -124,14 +140,16 @@ def summarize(rows: list[dict], methods: list[str], config: SwarmConfig) -> list
     for m in methods:
         mine = [row for row in rows if row["method"] == m]
         natu = np.array([row["natu"] for row in mine])
+        defined = bool(np.isfinite(natu).any())
         natc = np.array([row["natc"] for row in mine])
         wins = np.where(utility[m] > utility["greedy"], 1.0,
                         np.where(utility[m] == utility["greedy"], 0.5, 0.0))
         summary.append({
             "method": m, "n_robots": config.n_robots, "n_tasks": config.n_tasks,
-            "scenarios": len(mine),
+            "scenarios": len(mine), "natu_excluded": int(np.isnan(natu).sum()),
             "utility_mean": float(np.mean([row["utility"] for row in mine])),
-            "natu_mean": float(np.nanmean(natu)), "natu_std": float(np.nanstd(natu)),
+            "natu_mean": float(np.nanmean(natu)) if defined else float("nan"),
+            "natu_std": float(np.nanstd(natu)) if defined else float("nan"),
             "natc_mean": float(natc.mean()), "natc_std": float(natc.std()),
             "bound_rate_mean": float(np.mean([row["bound_rate"] for row in mine])),
             "overfull_mean": float(np.mean([row["overfull_bindings"] for row in mine])),

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import json
+import zipfile
 from pathlib import Path
 from typing import Any
 
@@ -62,6 +64,15 @@ class ModelPolicy:
         return np.where(world.robot_bound, world.robot_target, choices)
 
 
+def saved_policy_module(path: str) -> str | None:
+    """The module of the policy class an SB3 zip was saved with (``stable_baselines3.dqn.policies``)."""
+    try:
+        with zipfile.ZipFile(path) as archive:
+            return json.loads(archive.read("data"))["policy_class"]["__module__"]
+    except (OSError, KeyError, TypeError, ValueError, zipfile.BadZipFile):
+        return None
+
+
 def load_model_policy(spec: str, config: SwarmConfig) -> tuple[ModelPolicy, SwarmConfig]:
     """Load ``path.zip`` (written by this project) or ``algo:path.zip`` (plain SB3).
 
@@ -79,12 +90,21 @@ def load_model_policy(spec: str, config: SwarmConfig) -> tuple[ModelPolicy, Swar
     name = (algo or metadata["algo"]).lower()
     if name not in classes:
         raise ValueError(f"{path} was written by unknown algorithm {name!r}")
+    written_by = (metadata or {}).get("algo", "").lower()
+    if algo and written_by in classes and classes[written_by] is not classes[name]:
+        raise ValueError(f"{spec!r} asks for {name}, but {path} was written by {written_by}: "
+                         f"give it without the '{algo}:' prefix (its zip names its algorithm)")
     try:
         model = classes[name].load(path, device="cpu")
     except RuntimeError as error:  # torch: the saved networks do not fit this version's
         first = str(error).strip().splitlines()
         raise ValueError(f"cannot load {path} as {name}: its networks do not fit this version "
                          f"of sb3-swarm ({first[1].strip() if len(first) > 1 else first[0]})") from None
+    except (AttributeError, KeyError, TypeError, ValueError, AssertionError) as error:
+        saved = saved_policy_module(path)
+        saved = f" (saved with a policy of {saved})" if saved else ""
+        raise ValueError(f"cannot load {path} as {name}{saved}: {type(error).__name__}: "
+                         f"{str(error).strip().splitlines()[0]}") from None
     if metadata is None:
         metadata = infer_metadata(model.observation_space.shape[0], model.action_space, config, name)
     try:
