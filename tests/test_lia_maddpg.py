@@ -1,10 +1,12 @@
 import numpy as np
 import pytest
 import torch as th
+from torch.nn import functional as F
 
 from sb3_swarm.common.metadata import ModelMismatchError
 from sb3_swarm.envs import make_config, make_swarm_vec_env
 from sb3_swarm.evaluation import ModelPolicy, evaluate_methods
+from sb3_swarm.lia import pairwise_distances
 from sb3_swarm.lia_maddpg import LIA_MADDPG, JointReplayBuffer
 
 
@@ -13,37 +15,233 @@ def small_env(n=6, m=3, seed=0, **kwargs):
                                  **kwargs})
 
 
+def filled_model(n_fill=120, **kwargs):
+    """A model whose buffer holds ``n_fill`` timesteps of uniform scores, not yet trained."""
+    model = LIA_MADDPG("MlpPolicy", small_env(), learning_starts=10 * n_fill, batch_size=16, seed=0,
+                       policy_kwargs={"hidden": 32}, **kwargs)
+    model.learn(n_fill)
+    assert model._n_updates == 0
+    return model
+
+
+def fixed_batch_td(model, data):
+    """Mean squared TD error of the critic on ``data`` (free robots)."""
+    with th.no_grad():
+        obs = data.observations
+        actions = model._effective_actions(obs, data.actions)
+        target = model._target_q(data, actions)
+        context = model.critic.context(obs, actions, model.critic.geometry(obs))
+        q = model.critic(obs, F.one_hot(actions, model.view.max_tasks).float(), context)
+        free = model.view.free(obs).float()
+        return float(((q - target).pow(2) * free).sum() / free.sum())
+
+
 @pytest.mark.parametrize("critic_input", ["lia", "global_mean", "joint", "none"])
-def test_each_critic_input_learns_a_few_hundred_steps(critic_input):
-    model = LIA_MADDPG("MlpPolicy", small_env(), critic_input=critic_input, learning_starts=60,
-                       batch_size=8, seed=0, policy_kwargs={"hidden": 32})
-    model.learn(300)
-    assert model.num_timesteps >= 300 and model._n_updates > 0
+def test_each_critic_input_fits_its_td_targets(critic_input):
+    model = filled_model(critic_input=critic_input)
+    th.manual_seed(0)
+    data = model.replay_buffer.sample(32)
+    before = fixed_batch_td(model, data)
+    model.train(gradient_steps=60, batch_size=16)
+    assert model._n_updates == 60
+    assert fixed_batch_td(model, data) < 0.7 * before, critic_input
 
 
-def test_commit_bootstrap_and_bad_options():
-    model = LIA_MADDPG("MlpPolicy", small_env(), learning_starts=60, batch_size=8, seed=0,
-                       bootstrap="commit", n_steps=5, policy_kwargs={"hidden": 32})
-    model.learn(200)
-    assert model._n_updates > 0
-    expected = LIA_MADDPG("MlpPolicy", small_env(), learning_starts=60, batch_size=8, seed=0,
-                          actor_update="expected", gumbel_temperature=0.3,
-                          policy_kwargs={"hidden": 32})
-    expected.learn(200)
-    assert expected._n_updates > 0
+def test_commit_bootstrap_expected_actor_update_and_bad_options():
+    commit = filled_model(bootstrap="commit", n_steps=5)
+    data = commit.replay_buffer.sample(8)
+    stored = commit._effective_actions(data.observations, data.actions)
+    seen = []
+    original = commit.critic_target.context
+    commit.critic_target.context = lambda obs, actions, *args: seen.append(actions) or \
+        original(obs, actions, *args)
+    commit._target_q(data, stored)
+    assert th.equal(seen[0], stored), "commit: the next step keeps the same task choices"
+    expected = filled_model(actor_update="expected", gumbel_temperature=0.3)
+    actor = [p.detach().clone() for p in expected.actor.parameters()]
+    expected.train(gradient_steps=5, batch_size=8)
+    assert any(not th.equal(a, p) for a, p in zip(actor, expected.actor.parameters()))
     with pytest.raises(ValueError, match="actor_update"):
         LIA_MADDPG("MlpPolicy", small_env(), actor_update="sometimes")
     with pytest.raises(ValueError, match="bootstrap"):
         LIA_MADDPG("MlpPolicy", small_env(), bootstrap="sometimes")
     with pytest.raises(ValueError, match="critic_input"):
         LIA_MADDPG("MlpPolicy", small_env(), critic_input="everything")
+    with pytest.raises(ValueError, match="critic_competition"):
+        LIA_MADDPG("MlpPolicy", small_env(), critic_input="none", critic_competition=True)
 
 
-def test_prioritized_replay_trains():
-    model = LIA_MADDPG("MlpPolicy", small_env(), learning_starts=60, batch_size=8, seed=0,
-                       prioritized_replay=True, policy_kwargs={"hidden": 32})
-    model.learn(300)
-    assert model.replay_buffer.priorities.max() > 0
+@pytest.mark.parametrize("actor_update", ["gumbel", "expected"])
+def test_actor_update_climbs_the_critic(actor_update):
+    """With the critic frozen (learning rate 0), actor updates move the actor's choices most of
+    the way to the critic's best task (the straight-through Gumbel-softmax is the paper's, eq. 20)."""
+    model = filled_model(actor_update=actor_update, learning_rate=0.0, gumbel_temperature=0.3)
+    th.manual_seed(0)
+    data = model.replay_buffer.sample(64)
+    obs, free = data.observations, model.view.free(data.observations).float()
+    stored, t = model._effective_actions(obs, data.actions), model.view.max_tasks
+
+    def q_of(rows):
+        """(B, N) Q of robot i on rows[i], the others on their stored tasks."""
+        rows = th.where(free > 0, rows, stored)
+        with th.no_grad():
+            context = model.critic.context(obs, stored, model.critic.geometry(obs), rows,
+                                           F.one_hot(rows, t).float())
+            q = model.critic(obs, F.one_hot(rows, t).float(), context)
+        return q
+
+    def gap():
+        every = th.stack([q_of(th.full_like(stored, task)) for task in range(t)], -1)
+        best = (every.max(-1).values * free).sum() / free.sum()
+        return float(best - (q_of(model.actor.logits(obs).argmax(-1)) * free).sum() / free.sum())
+
+    before = gap()
+    model.train(gradient_steps=40, batch_size=16)
+    assert before > 0 and gap() < 0.4 * before, (actor_update, before, gap())
+
+
+def test_prioritized_replay_follows_td_errors():
+    model = filled_model(prioritized_replay=True)
+    buffer = model.replay_buffer
+    assert np.all(buffer.priorities[:buffer.pos] == 1.0)  # new entries get the top priority
+    model.train(gradient_steps=20, batch_size=16)
+    stored = buffer.priorities[:buffer.pos].ravel()
+    assert len(np.unique(stored)) > 2, "sampled entries carry their TD errors"
+    buffer.priorities[:buffer.pos] = 0.01
+    buffer.priorities[5, 0] = 1.0  # (1 / 0.01) ** priority_alpha = 16 times as likely as another
+    np.random.seed(0)
+    sample = buffer.sample(256)
+    hot = sample.indices == 5 * buffer.n_copies
+    assert 0.3 < hot.mean() < 0.6, hot.mean()  # 16 / (16 + 18 others) = 0.47; uniform: 1 / 19
+    assert th.all(sample.weights[hot] < sample.weights[~hot].min()), "importance weights"
+
+
+# ---------------------------------------------------------------- the critic's context (eq. 14-17)
+POSITIONS = [(0.10, 0.10), (0.12, 0.10), (0.10, 0.13), (0.80, 0.80), (0.85, 0.80), (0.80, 0.85),
+             (0.90, 0.90), (0.70, 0.90)]
+ACTIONS = [0, 1, 1, 2, 2, 2, 2, 2]  # robot 0 on task 0; its two nearest (1, 2) on task 1
+
+
+def critic_q(critic, obs, actions):
+    """(N,) Q of every robot of one swarm step with ``actions``."""
+    actions = th.as_tensor([actions])
+    with th.no_grad():
+        context = critic.context(obs, actions, critic.geometry(obs))
+        return critic(obs, F.one_hot(actions, critic.view.max_tasks).float(), context)[0]
+
+
+def swarm_step_critic(critic_input, **options):
+    """A fresh critic and one swarm step of 8 free robots at ``POSITIONS`` (lia_alpha = 2)."""
+    obs = th.as_tensor(small_env(n=8, m=3).reset(), dtype=th.float32)[None]
+    obs[0, :, 0:2] = th.tensor(POSITIONS)
+    obs[0, :, 5] = 1.0
+    th.manual_seed(0)
+    options = {"policy_kwargs": {"hidden": 32}, **options}
+    model = LIA_MADDPG("MlpPolicy", small_env(n=8, m=3), critic_input=critic_input, lia_alpha=2,
+                       seed=0, **options)
+    model.critic.train(False)
+    return model.critic, obs
+
+
+def changed(critic, obs, robot, task):
+    """How much robot 0's Q moves when ``robot`` switches to ``task``."""
+    actions = list(ACTIONS)
+    before = critic_q(critic, obs, actions)[0]
+    actions[robot] = task
+    return float((critic_q(critic, obs, actions)[0] - before).abs())
+
+
+@pytest.mark.parametrize("options", [{"critic_task_features": False, "critic_competition": False},
+                                     {}, {"policy_kwargs": {"normalization": "batch", "hidden": 32}}])
+def test_lia_critic_reads_related_robots_actions_only(options):
+    critic, obs = swarm_step_critic("lia", **options)
+    assert changed(critic, obs, robot=1, task=2) > 1e-4, "a near neighbour's action is in phi_0(a)"
+    assert changed(critic, obs, robot=5, task=1) < 1e-6, "a far robot on another task is not related"
+    assert changed(critic, obs, robot=5, task=0) > 1e-4, "a far robot on robot 0's task is related"
+
+
+def test_actor_update_replaces_only_robot_is_action():
+    """Discrete MADDPG: robot i's Q with a new action a_i (its related set follows a_i) and the
+    others' stored actions, for every robot at once."""
+    critic, obs = swarm_step_critic("lia")
+    stored = th.as_tensor([ACTIONS])
+    rows = th.full_like(stored, 2)  # every robot evaluated on task 2, the far robots' task
+    row_onehot = F.one_hot(rows, 3).float()
+    with th.no_grad():
+        context = critic.context(obs, stored, critic.geometry(obs), rows, row_onehot)
+        q_rows = critic(obs, row_onehot, context)[0]
+    swapped = list(ACTIONS)
+    swapped[0] = 2
+    assert th.allclose(q_rows[0], critic_q(critic, obs, swapped)[0])
+    assert not th.allclose(q_rows[0], critic_q(critic, obs, ACTIONS)[0])
+
+
+def test_joint_and_independent_critics_read_every_action_or_none():
+    joint, obs = swarm_step_critic("joint")
+    assert changed(joint, obs, robot=5, task=1) > 1e-4
+    independent, obs = swarm_step_critic("none")
+    assert max(changed(independent, obs, robot=r, task=t) for r, t in ((1, 2), (5, 1), (5, 0))) == 0
+
+
+def test_critic_options_shape_the_inputs_and_old_models_keep_theirs(tmp_path):
+    paper, _ = swarm_step_critic("lia", critic_task_features=False, critic_competition=False)
+    project, _ = swarm_step_critic("lia")
+    obs_dim, t = paper.view.per_task_input - 6, 3  # per-task extras; 3 task slots
+    full = paper.q_net.inp.in_features
+    assert project.q_net.inp.in_features == full + obs_dim + 1
+    joint_on, _ = swarm_step_critic("joint", critic_competition=True)
+    joint, _ = swarm_step_critic("joint")
+    assert joint_on.q_net.inp.in_features == joint.q_net.inp.in_features + 1
+    model = LIA_MADDPG("MlpPolicy", small_env(), critic_task_features=False, critic_competition=False,
+                       policy_kwargs={"hidden": 32})
+    model.save(tmp_path / "paper.zip")
+    loaded = LIA_MADDPG.load(tmp_path / "paper.zip", env=small_env())
+    assert not loaded.critic.task_features and not loaded.critic.use_competition
+    old = LIA_MADDPG.load("policies/lia_maddpg-N60-M10.zip", device="cpu")  # saved before the options
+    assert old.critic.task_features and old.critic.use_competition and t == 3
+
+
+def test_the_papers_configuration_trains_from_the_launcher(tmp_path):
+    """zoo_configs/lia_maddpg_paper.yml: the paper's sections 3-4 (its N30-M5 entry on a tiny swarm)."""
+    import yaml
+
+    from sb3_swarm.train import train
+
+    entry = yaml.safe_load(open("zoo_configs/lia_maddpg_paper.yml"))["N30-M5"]
+    conf = tmp_path / "paper.yml"
+    conf.write_text(yaml.safe_dump({"N8-M2": entry}))
+    result = train(["--algo", "lia_maddpg_paper", "--env", "N8-M2", "--conf", str(conf), "-n", "320",
+                    "-f", str(tmp_path / "logs"), "--seed", "0", "--eval-freq", "320",
+                    "--eval-episodes", "1", "--verbose", "0", "--env-kwargs", "max_cycles:20",
+                    "-params", "learning_starts:80", "batch_size:8", "buffer_size:4000"])
+    model = result.model
+    assert model._n_updates > 0 and model.swarm_metadata["reward_mode"] == "paper"
+    assert not model.critic.task_features and not model.critic.use_competition
+    assert model.critic.critic_input == "lia" and model.critic.critic_obs == "full"
+    assert model.actor.arch == "mlp" and isinstance(model.critic.q_net.norms[0], th.nn.BatchNorm1d)
+    assert (model.actor_update, model.n_steps, model.batch_size) == ("gumbel", 1, 8)
+    assert model.prioritized_replay and model.gamma == 0.95 and model.tau == 0.01
+
+
+def test_critic_target_uses_the_next_steps_related_sets():
+    """Eq. 18: G' at t+1 on phi_i^{t+1}, from the next positions and the target actor's next
+    actions, never the stored step's (DESIGN §4)."""
+    model = filled_model()
+    data = model.replay_buffer.sample(16)
+    seen = []
+    original = model.critic_target.context
+    model.critic_target.context = lambda obs, actions, distances: seen.append((obs, actions, distances)) \
+        or original(obs, actions, distances)
+    actions = model._effective_actions(data.observations, data.actions)
+    target = model._target_q(data, actions)
+    obs, next_actions, distances = seen[0]
+    next_obs = data.next_observations
+    assert th.equal(obs, next_obs)
+    assert th.allclose(distances, pairwise_distances(model.view.positions(next_obs)))
+    assert not th.allclose(distances, pairwise_distances(model.view.positions(data.observations)))
+    assert th.equal(next_actions, model._effective_actions(next_obs, model.actor_target(next_obs)))
+    moved = data._replace(observations=data.observations.flip(1))  # the stored step, shuffled
+    assert th.equal(model._target_q(moved, actions.flip(1)), target), "the target reads t+1 only"
 
 
 def test_same_seed_same_training_run():
@@ -73,6 +271,8 @@ def test_save_load_same_actions_and_other_n(tmp_path):
     assert bigger.replay_buffer.n_robots == 7
     fewer_tasks = LIA_MADDPG.load(path, env=small_env(n=4, m=2, max_tasks=3))
     fewer_tasks.learn(100)
+    scores, _ = fewer_tasks.predict(small_env(n=4, m=2, max_tasks=3).reset(), deterministic=True)
+    assert scores.shape == (4, 3) and np.all(scores[:, 2] == -1.0), "the padded slot is never chosen"
 
 
 def test_mismatched_env_is_refused(tmp_path):
@@ -139,15 +339,20 @@ def test_n_step_returns_stop_at_episode_end():
     assert np.isclose(sample.discounts[1].item(), 0.5)
 
 
-def test_short_training_beats_random_on_fixed_seeds():
-    """Behaviour, not timing: a fixed small instance and budget, fixed seeds."""
-    config = make_config(n_robots=6, n_tasks=2, max_cycles=40)
-    env = make_swarm_vec_env(n_robots=6, n_tasks=2, max_cycles=40, seed=0, n_swarms=2,
-                             reward_mode="utility", phi3=0.0)
-    model = LIA_MADDPG("MlpPolicy", env, learning_starts=600, batch_size=16, seed=0,
-                       gamma=1.0, n_steps=10, policy_kwargs={"hidden": 32})
-    model.learn(3000)
-    _, summary = evaluate_methods([("lia", ModelPolicy(model, model.swarm_metadata)), "random"],
-                                  config, n_scenarios=20, first_seed=90000)
-    natu = {row["method"]: row["natu_mean"] for row in summary}
-    assert natu["lia"] > natu["random"] + 0.5, natu
+def test_short_training_beats_greedy_where_capacity_binds():
+    """Behaviour, not timing: N8-M2 (capacity 4, so robots must split), fixed seeds and budget
+    (about 40 CPU-seconds). On these 30 validation scenarios the mean utility of greedy is 0.42,
+    greedy_utility 0.53, local_auction 0.82; a policy that always picks task 0 gets -1.50, one
+    that picks the nearest task -0.01. Seeds 0-3 of this setup reached 0.51-0.59."""
+    config = make_config(n_robots=8, n_tasks=2, max_cycles=80)
+    env = make_swarm_vec_env(n_robots=8, n_tasks=2, max_cycles=80, seed=0, reward_mode="utility",
+                             phi3=0.0)
+    model = LIA_MADDPG("MlpPolicy", env, learning_starts=160, batch_size=16, seed=0, gamma=1.0,
+                       n_steps=25, actor_update="expected", gumbel_temperature=0.3,
+                       policy_kwargs={"hidden": 64, "critic_obs": "compact"})
+    model.learn(30_000)
+    _, summary = evaluate_methods([("lia", ModelPolicy(model, model.swarm_metadata))], config,
+                                  n_scenarios=30, first_seed=90000)
+    utility = {row["method"]: row["utility_mean"] for row in summary}
+    dr_vs_greedy = {row["method"]: row["dr_vs_greedy"] for row in summary}
+    assert utility["lia"] > utility["greedy"] + 0.05 and dr_vs_greedy["lia"] > 0.5, utility

@@ -79,9 +79,20 @@ def _default_algorithms() -> dict[str, ZooAlgorithm]:
         "lia_maddpg": ZooAlgorithm(LIA_MADDPG, "continuous", sample_lia_maddpg_params, _identity),
         # plain MADDPG is LIA_MADDPG with critic_input: joint (set in zoo_configs/maddpg.yml)
         "maddpg": ZooAlgorithm(LIA_MADDPG, "continuous", sample_lia_maddpg_params, _identity),
-        "dqn": ZooAlgorithm(DQN, "discrete"),  # Ind_DQN: parameter-shared independent learners
-        "ddpg": ZooAlgorithm(DDPG, "continuous"),  # Ind_DDPG
-        "ppo": ZooAlgorithm(PPO, "discrete"),  # IPPO
+        # the paper's LIA_MADDPG (zoo_configs/lia_maddpg_paper.yml) and, for Table II, the
+        # MADDPG twins with the same critic inputs as LIA_MADDPG's two entries (the sweep sets
+        # critic_input: joint on the paper's entry; maddpg_extra adds critic_competition)
+        "lia_maddpg_paper": ZooAlgorithm(LIA_MADDPG, "continuous", sample_lia_maddpg_params, _identity),
+        "maddpg_paper": ZooAlgorithm(LIA_MADDPG, "continuous", sample_lia_maddpg_params, _identity),
+        "maddpg_extra": ZooAlgorithm(LIA_MADDPG, "continuous", sample_lia_maddpg_params, _identity),
+        # Ind_DQN, Ind_DDPG, IPPO: parameter-shared independent learners with the per-task
+        # encoder (common/features_extractor.py); *_mlp: the same on a flat MLP
+        "dqn": ZooAlgorithm(DQN, "discrete"),
+        "ddpg": ZooAlgorithm(DDPG, "continuous"),
+        "ppo": ZooAlgorithm(PPO, "discrete"),
+        "dqn_mlp": ZooAlgorithm(DQN, "discrete"),
+        "ddpg_mlp": ZooAlgorithm(DDPG, "continuous"),
+        "ppo_mlp": ZooAlgorithm(PPO, "discrete"),
         "mappo": ZooAlgorithm(MAPPO, "discrete", sample_mappo_params, _identity),
         "lia_mappo": ZooAlgorithm(LIA_MAPPO, "discrete", sample_mappo_params, _identity),
         "qmix": ZooAlgorithm(QMIX, "discrete"),
