@@ -219,7 +219,8 @@ def imitate(model, scales: Sequence[str] | None = None, teacher: str = "oracle",
 
     Works for every model of this project whose policy has an ``actor`` with ``logits``
     (LIA_MADDPG and its MADDPG ablations, MAPPO / LIA_MAPPO, MAAC / LIA_MAAC); the actor's
-    target network, if any, is synchronised afterwards.
+    target network, if any, is synchronised afterwards, and the rounds' history is kept as
+    ``model.imitation_history`` (saved with the model).
 
     Parameters
     ----------
@@ -257,4 +258,5 @@ def imitate(model, scales: Sequence[str] | None = None, teacher: str = "oracle",
     target = getattr(model.policy, "actor_target", None)
     if target is not None:
         target.load_state_dict(actor.state_dict())
+    model.imitation_history = history  # saved with the model; validation starts from it
     return history

@@ -206,6 +206,13 @@ class SwarmEvalCallback(EventCallback):
             self._next_eval = (self._timesteps() // self.eval_freq + 1) * self.eval_freq
         return True
 
+    def _on_training_start(self) -> None:
+        """Validate a model pre-trained by imitation before RL changes it, so that
+        ``best_model.zip`` can be the imitation policy itself."""
+        if self.eval_freq > 0 and getattr(self.model, "imitation_history", None) \
+                and not self.evaluations["timesteps"]:
+            self.evaluate()
+
     def _on_training_end(self) -> None:
         """Validate the final model too (unless that was just done): a run shorter than
         ``eval_freq`` still gets its ``best_model.zip``."""

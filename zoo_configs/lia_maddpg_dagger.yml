@@ -1,0 +1,50 @@
+# LIA_MADDPG that coordinates: the shipped policy's recipe (policies/lia_maddpg-N60-M10.md).
+#
+# Departures from zoo_configs/lia_maddpg.yml (the RL-only LIA_MADDPG of the paper comparison;
+# the paper's own settings are zoo_configs/lia_maddpg_paper.yml), each measured on validation
+# scenarios (seeds 90000+; benchmarks/RESULTS.md "Learned coordination"):
+# - actor_arch: set. The per-task actor also reads a permutation-invariant summary of its
+#   neighbours expressed relative to each task (their distance to it against mine, whether
+#   they last chose it, whether they sit on it). Observation layout v2 (each task's room).
+# - imitation: before RL, DAgger (sb3_swarm.common.imitation) from the centralized oracle:
+#   round 0 driven by the oracle, rounds 1-3 by the student, every free robot's state labelled
+#   with the oracle's choice; the student acts on its own observation only (decentralized
+#   execution). Episodes at N60-M10 and at three other scales that are not evaluation presets
+#   (N45-M6, N150-M10, N240-M8): training at N60-M10 alone collapsed where capacity differs.
+# - RL fine-tuning after imitation: the LIA critic alone until actor_learning_starts (updates
+#   through an untrained critic undo the imitation policy), then the expected-Q actor update
+#   with a 10x smaller actor learning rate; learning_starts of 10 swarm steps (uniform random
+#   scores would fill the replay with choices the policy never makes); best_model.zip by
+#   validation NATU, which includes the imitation policy itself (validated before RL).
+# Units as in SB3 (DESIGN §4): n_timesteps, learning_starts, buffer_size count robot
+# transitions; batch_size counts sampled swarm steps.
+
+N60-M10:
+  policy: MlpPolicy
+  n_timesteps: 120000         # 2000 swarm steps x 60 robots, after imitation
+  n_envs: 1
+  learning_rate: 1.0e-3       # critic, as the paper
+  actor_learning_rate: 2.0e-4 # 10x below the paper's 2e-3: fine-tuning
+  tau: 0.01                   # paper: eta = 0.01
+  batch_size: 32
+  gamma: 1.0
+  n_steps: 25
+  learning_starts: 600        # 10 swarm steps
+  actor_learning_starts: 60000  # 1000 swarm steps of critic-only training first
+  buffer_size: 200000
+  train_freq: 1
+  gradient_steps: 1
+  exploration_sigma: 0.1
+  exploration_epsilon: 0.02
+  actor_update: expected
+  gumbel_temperature: 0.3
+  policy_kwargs: "dict(hidden=128, n_hidden=2, actor_arch='set')"
+  imitation:
+    teacher: oracle
+    scales: [N60-M10, N45-M6, N150-M10, N240-M8]
+    rounds: 4
+    episodes: 16
+    epochs: 2
+  env_kwargs:
+    reward_mode: utility
+    phi3: 0.0
