@@ -388,7 +388,8 @@ class PyBulletSwarmWorld(SwarmWorld):
         if self._camera is None:
             p, size = self._p, self.config.field_size
             height = 3.0 * size  # far away and narrow: nearly orthographic
-            half = 0.5 * size * 1.03
+            # the field plus a task's binding disc and marker at its edge: nothing is clipped
+            half = 0.5 * size + self.config.d_bind + self.task_visual_size
             fov = 2.0 * math.degrees(math.atan(half / height))
             view = p.computeViewMatrix([size / 2, size / 2, height], [size / 2, size / 2, 0.0], [0, 1, 0],
                                        physicsClientId=self._client)
