@@ -10,9 +10,13 @@
 # the n_timesteps of zoo_configs/<algo>.yml as committed; N90-M10 has no yaml entry, so it
 # trains with the N60-M10 entry (conf_entry) for the same number of swarm steps, i.e. 1.5 x
 # the N60-M10 budget. The wall-clock cap (per run and attempt) only guards against a stuck
-# run: a capped run is evaluated as it stands and marked capped in done.json.
-# 11 algorithms x 3 scales x 10 seeds = 330 runs: a cluster's job, not a 2-core session's
-# (see sweeps/session.yml).
+# run: a capped run is checkpointed and left unfinished, and the same command resumes it.
+# Besides the paper's methods: the paper's own LIA_MADDPG (lia_maddpg_paper) and the MADDPG twins
+# with the same critic inputs as each LIA_MADDPG entry (maddpg_paper, maddpg_extra: Table II
+# then measures LIA alone), and the independent learners on a flat MLP (dqn_mlp, ddpg_mlp,
+# ppo_mlp) beside those with the per-task encoder (dqn, ddpg, ppo).
+# 17 algorithms x 3 scales x 10 seeds = 510 runs: a cluster's job, not a 2-core session's
+# (see sweeps/session*.yml).
 name: paper
 seeds: 10
 scales: [N30-M5, N60-M10, N90-M10]
@@ -32,8 +36,30 @@ algorithms:
     conf_entry: N60-M10              # for N90-M10
     budget: {N30-M5: 90000, N60-M10: 300000, N90-M10: 450000}
     wall_clock_cap_s: 14400
+  lia_maddpg_paper:
+    conf: zoo_configs/lia_maddpg_paper.yml
+    conf_entry: N60-M10              # for N90-M10
+    budget: {N30-M5: 90000, N60-M10: 420000, N90-M10: 630000}
+    wall_clock_cap_s: 14400
+  maddpg_paper:
+    conf: zoo_configs/lia_maddpg_paper.yml
+    conf_entry: N60-M10              # for N90-M10
+    budget: {N30-M5: 90000, N60-M10: 420000, N90-M10: 630000}
+    wall_clock_cap_s: 14400
+    hyperparams: {critic_input: joint}
+  maddpg_extra:
+    conf: zoo_configs/maddpg.yml
+    conf_entry: N60-M10              # for N90-M10
+    budget: {N30-M5: 90000, N60-M10: 300000, N90-M10: 450000}
+    wall_clock_cap_s: 14400
+    hyperparams: {critic_competition: true}
   dqn:
     conf: zoo_configs/dqn.yml
+    conf_entry: N60-M10              # for N90-M10
+    budget: {N30-M5: 600000, N60-M10: 900000, N90-M10: 1350000}
+    wall_clock_cap_s: 14400
+  dqn_mlp:
+    conf: zoo_configs/dqn_mlp.yml
     conf_entry: N60-M10              # for N90-M10
     budget: {N30-M5: 600000, N60-M10: 900000, N90-M10: 1350000}
     wall_clock_cap_s: 14400
@@ -42,8 +68,18 @@ algorithms:
     conf_entry: N60-M10              # for N90-M10
     budget: {N30-M5: 150000, N60-M10: 300000, N90-M10: 450000}
     wall_clock_cap_s: 14400
+  ddpg_mlp:
+    conf: zoo_configs/ddpg_mlp.yml
+    conf_entry: N60-M10              # for N90-M10
+    budget: {N30-M5: 150000, N60-M10: 300000, N90-M10: 450000}
+    wall_clock_cap_s: 14400
   ppo:
     conf: zoo_configs/ppo.yml
+    conf_entry: N60-M10              # for N90-M10
+    budget: {N30-M5: 450000, N60-M10: 900000, N90-M10: 1350000}
+    wall_clock_cap_s: 14400
+  ppo_mlp:
+    conf: zoo_configs/ppo_mlp.yml
     conf_entry: N60-M10              # for N90-M10
     budget: {N30-M5: 450000, N60-M10: 900000, N90-M10: 1350000}
     wall_clock_cap_s: 14400

@@ -7,10 +7,13 @@
 # Budgets: the yamls' n_timesteps, except LIA_MADDPG / MADDPG at N60-M10: 180k instead of 420k
 # (validation NATU of the three expected-Q seeds plateaued at 150k-180k: policies/lia_maddpg-N60-M10.md).
 # Wall-clock cap per run: 1200 s for LIA_MADDPG / MADDPG (about 210 timesteps/s at N60-M10 with
-# two workers), 600 s for the others (two workers on the two cores: about as much CPU each);
-# a capped run is evaluated as it stands and marked "capped" in its done.json. (The first pass
-# ran with 420 s for every run; the runs it capped were continued from their checkpoints under
-# these caps, their earlier training time counted against them.)
+# two workers), 600 s for the others (two workers on the two cores: about as much CPU each).
+# (The first pass ran with 420 s for every run; the runs it capped were continued from their
+# checkpoints under these caps. Every run here reached its budget.) A cap is a safety net: a run
+# that reaches it is left unfinished and resumed by the same command, never reported.
+# dqn_mlp, ddpg_mlp, ppo_mlp: these runs were made as dqn, ddpg, ppo with the flat-MLP yamls of
+# the time (now zoo_configs/*_mlp.yml) and relabelled (benchmarks/paper/relabel_runs.py) when
+# zoo_configs/{dqn,ddpg,ppo}.yml took the per-task encoder (those: sweeps/session_fair.yml).
 #
 #   sb3-swarm sweep --spec sweeps/session.yml --runs-dir runs/session --workers 2
 #   sb3-swarm report runs/session --out benchmarks/paper/session
@@ -31,16 +34,16 @@ algorithms:
     conf: zoo_configs/maddpg.yml
     budget: {N30-M5: 90000, N60-M10: 180000}
     wall_clock_cap_s: 1200
-  dqn:
-    conf: zoo_configs/dqn.yml
+  dqn_mlp:
+    conf: zoo_configs/dqn_mlp.yml
     budget: {N30-M5: 600000, N60-M10: 900000}
     wall_clock_cap_s: 600
-  ddpg:
-    conf: zoo_configs/ddpg.yml
+  ddpg_mlp:
+    conf: zoo_configs/ddpg_mlp.yml
     budget: {N30-M5: 150000, N60-M10: 300000}
     wall_clock_cap_s: 600
-  ppo:
-    conf: zoo_configs/ppo.yml
+  ppo_mlp:
+    conf: zoo_configs/ppo_mlp.yml
     budget: {N30-M5: 450000, N60-M10: 900000}
     wall_clock_cap_s: 600
   mappo:

@@ -106,7 +106,10 @@ def test_shipped_specs_are_valid(monkeypatch):
     extra = {r.key: r.eval_scales for r in session.runs() if len(r.eval_scales) > 1}
     assert extra == {f"{a}/N60-M10/seed{k}": ("N60-M10", "N30-M5", "N100-M8", "N300-M10")
                      for a in ("lia_maddpg", "lia_mappo") for k in range(3)}
-    assert {a.name for a in session.algorithms} == {a.name for a in paper.algorithms}
+    fair, twins = load_spec("sweeps/session_fair.yml"), load_spec("sweeps/session_twins.yml")
+    session_names = {a.name for spec in (session, fair, twins) for a in spec.algorithms}
+    assert session_names == {a.name for a in paper.algorithms}
+    assert fair.seeds == twins.seeds == session.seeds and fair.eval == twins.eval == session.eval
     n90 = load_spec("sweeps/session_n90.yml")  # the paper's third scale for the LIA pairs
     assert n90.scales == ("N90-M10",) and n90.eval == session.eval and n90.train == session.train
     n90_pairs = {("lia_maddpg", "maddpg"), ("lia_mappo", "mappo"), ("lia_maac", "maac")}
