@@ -167,7 +167,10 @@ def test_zoo_yaml_imitation_runs_before_rl(tmp_path, capsys):
             "-f", str(tmp_path / "logs"), "--eval-freq", "100000"]
     assert main(argv) == 0
     assert "Imitation of oracle" in capsys.readouterr().out
+    with np.load(next((tmp_path / "logs").rglob("evaluations.npz"))) as data:
+        assert data["timesteps"][0] == 0  # the imitation policy is validated before RL
     model = LIA_MAPPO.load(next((tmp_path / "logs").rglob("N12-M3.zip")))
+    assert model.imitation_history[-1]["samples"] > 0
     config = make_config(n_robots=12, n_tasks=3)
     fresh = new_actor(config, arch="set")
     assert agreement(model.policy.actor, config, [90_000]) > agreement(fresh, config, [90_000]) + 0.2
