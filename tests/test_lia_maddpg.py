@@ -1,3 +1,6 @@
+import json
+import zipfile
+
 import numpy as np
 import pytest
 import torch as th
@@ -183,22 +186,47 @@ def test_joint_and_independent_critics_read_every_action_or_none():
     assert max(changed(independent, obs, robot=r, task=t) for r, t in ((1, 2), (5, 1), (5, 0))) == 0
 
 
+def without_critic_options(path, out):
+    """A copy of a LIA_MADDPG zip as saved before the critic options: without their keys."""
+    with zipfile.ZipFile(path) as source, zipfile.ZipFile(out, "w") as target:
+        for item in source.infolist():
+            content = source.read(item.filename)
+            if item.filename == "data":
+                data = json.loads(content)
+                for where in (data, data["policy_kwargs"]):
+                    del where["critic_task_features"], where["critic_competition"]
+                content = json.dumps(data).encode()
+            target.writestr(item, content)
+    return out
+
+
 def test_critic_options_shape_the_inputs_and_old_models_keep_theirs(tmp_path):
     paper, _ = swarm_step_critic("lia", critic_task_features=False, critic_competition=False)
     project, _ = swarm_step_critic("lia")
-    obs_dim, t = paper.view.per_task_input - 6, 3  # per-task extras; 3 task slots
-    full = paper.q_net.inp.in_features
-    assert project.q_net.inp.in_features == full + obs_dim + 1
+    extras = paper.view.per_task_input - 6  # the chosen task's features
+    assert project.q_net.inp.in_features == paper.q_net.inp.in_features + extras + 1
     joint_on, _ = swarm_step_critic("joint", critic_competition=True)
     joint, _ = swarm_step_critic("joint")
     assert joint_on.q_net.inp.in_features == joint.q_net.inp.in_features + 1
-    model = LIA_MADDPG("MlpPolicy", small_env(), critic_task_features=False, critic_competition=False,
+    env = small_env()
+    model = LIA_MADDPG("MlpPolicy", env, critic_task_features=False, critic_competition=False,
                        policy_kwargs={"hidden": 32})
     model.save(tmp_path / "paper.zip")
     loaded = LIA_MADDPG.load(tmp_path / "paper.zip", env=small_env())
     assert not loaded.critic.task_features and not loaded.critic.use_competition
-    old = LIA_MADDPG.load("policies/lia_maddpg-N60-M10.zip", device="cpu")  # saved before the options
-    assert old.critic.task_features and old.critic.use_competition and t == 3
+    project = LIA_MADDPG("MlpPolicy", env, policy_kwargs={"hidden": 32}, seed=0)
+    project.save(tmp_path / "project.zip")
+    old = LIA_MADDPG.load(without_critic_options(tmp_path / "project.zip", tmp_path / "old.zip"),
+                          env=small_env())
+    assert old.critic.task_features and old.critic.use_competition
+    obs = th.as_tensor(env.reset())[None]
+    actions = th.zeros(1, 6, dtype=th.long)
+    with th.no_grad():
+        for critic in (project.critic, old.critic):
+            critic.train(False)
+        q = [c(obs, F.one_hot(actions, 3).float(), c.context(obs, actions, c.geometry(obs)))
+             for c in (project.critic, old.critic)]
+    assert th.equal(*q), "an old zip's critic computes what it did"
 
 
 def test_the_papers_configuration_trains_from_the_launcher(tmp_path):
