@@ -11,9 +11,9 @@
 # starting values). Measured (N30-M5, seed 0, 10 validation scenarios from seed 90000, 2 busy
 # cores), validation NATU every 100k timesteps of this entry: -0.50, 0.07, 0.38, 0.42, 0.55, 0.59
 # (dqn_mlp's at 600k: -0.20); per-slot embeddings flattened with a 64 head instead: 0.55 at 600k.
-# With a 1.5M budget (epsilon decayed over 450k instead of 180k) it rose to 0.52 at 600k and
-# stayed there (0.51 at 750k): so the budgets stay dqn_mlp's, 600k / 900k (20000 / 15000 swarm
-# steps), and the two compare at equal experience.
+# With a 1.5M budget (epsilon decayed over 450k instead of 180k), every 150k: -0.01, 0.18, 0.40,
+# 0.52, 0.51, 0.51, 0.56, 0.60, 0.55, 0.58: a plateau from about 600k. So the budgets stay
+# dqn_mlp's, 600k / 900k (20000 / 15000 swarm steps), and the two compare at equal experience.
 
 N30-M5:
   policy: MlpPolicy
