@@ -29,4 +29,16 @@ def test_committed_comparison_with_the_paper_is_remade_by_the_committed_data(mon
     vs_paper = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(vs_paper)
     monkeypatch.chdir(ROOT)
-    assert vs_paper.compare(DATA) + "\n" == (SESSION / "vs_paper.md").read_text()
+    changes = "benchmarks/paper/session/changes.md"
+    assert vs_paper.compare(DATA, changes) + "\n" == (SESSION / "vs_paper.md").read_text()
+
+
+def test_no_committed_result_comes_from_a_capped_run_or_names_this_machine():
+    import json
+    import os
+    import shlex
+
+    for done_path in (ROOT / DATA).glob("*/*/seed*/done.json"):
+        done = json.loads(done_path.read_text())
+        assert not done["capped"] and done["timesteps"] == done["budget"], done_path
+        assert not any(os.path.isabs(word) for word in shlex.split(done["command"])), done_path

@@ -154,7 +154,7 @@ def test_rerun_skips_finished_and_redoes_a_broken_run(ci_runs, tmp_path):
 def test_a_capped_done_json_is_no_result(ci_runs, tmp_path):
     """done.json files written before caps left runs unfinished: a capped one is redone and the
     report leaves it out."""
-    from sb3_swarm.report.collect import load_runs
+    from sb3_swarm.report.collect import copy_inputs, load_runs
     from sb3_swarm.sweep.runner import run_is_done
 
     spec, shared = ci_runs
@@ -167,6 +167,9 @@ def test_a_capped_done_json_is_no_result(ci_runs, tmp_path):
     done_path.write_text(json.dumps({**done, "capped": True}))
     assert not run_is_done(spec, runs_dir, run)
     assert run.key in load_runs(runs_dir).incomplete
+    copy = copy_inputs(runs_dir, tmp_path / "copy")  # a report's data lists it as unfinished too
+    assert not (copy / run.key / "done.json").exists() and load_runs(copy).incomplete == [run.key]
+    assert json.loads((copy / run.key / "unfinished.json").read_text())["capped"]
     done_path.write_text(json.dumps({**done, "train_env_kwargs": {"obs_layout": "v1"}}))
     assert not run_is_done(spec, runs_dir, run), "trained with other env_kwargs than the spec's"
 

@@ -1,7 +1,7 @@
 """A sweep's results next to the paper's Tables I-IV: rankings and ratios, not raw NATU.
 
     python benchmarks/paper/vs_paper.py benchmarks/paper/session/sweep_data \\
-        --out benchmarks/paper/session/vs_paper.md
+        --changes benchmarks/paper/session/changes.md --out benchmarks/paper/session/vs_paper.md
 
 The paper's NATU normaliser is undefined and differs between its tables, so raw NATU is not
 comparable across the two: this puts each method's rank, its NATU over greedy's, the LIA minus
@@ -19,7 +19,7 @@ from scipy.stats import spearmanr
 
 from sb3_swarm.evaluation.report import atomic_write_text
 from sb3_swarm.report.collect import RunsDir, load_runs
-from sb3_swarm.report.tables import pairwise_dr
+from sb3_swarm.report.tables import LIA_PAIRS, pairwise_dr
 
 # The paper's published figures (../shared/seed, LaTeX tables tab1, tab_lia, tab3, tab_nLIA).
 PAPER_TABLE_I_NATU = {  # N -> method -> NATU
@@ -48,6 +48,8 @@ PAPER_TABLE_III = {  # run scale -> (greedy NATU, LIA_MADDPG NATU, LIA_MADDPG's 
 PAPER_TABLE_IV = {  # N -> (original NATU, improved NATU, improved's pairwise DR %)
     30: (0.513, 0.538, 69), 60: (0.484, 0.534, 79), 90: (0.443, 0.519, 92)}
 PAPER_SCALES = {30: "N30-M5", 60: "N60-M10", 90: "N90-M10"}
+#: Our variants of a paper method, shown beside it (not in the rank correlation).
+VARIANTS = {"dqn": ("dqn_mlp",), "ddpg": ("ddpg_mlp",), "lia_maddpg": ("lia_maddpg_paper",)}
 
 
 def _mean_std(values: list[float], signed: bool = False) -> str:
@@ -85,10 +87,12 @@ def _pairwise(runs: RunsDir, scale: str, mine: str, twin: str, run_scale: str | 
 
 
 def table_one(runs: RunsDir, n: int) -> list[str]:
-    """Rank and NATU / greedy of the paper's Table I methods at one scale."""
+    """Rank and NATU / greedy of the paper's Table I methods at one scale (our variants of a
+    method beside it, with the paper's figures of that method)."""
     scale = PAPER_SCALES[n]
     paper = PAPER_TABLE_I_NATU[n]
-    ours = {m: _natu(runs, m, scale) for m in paper}
+    of = {m: m for m in paper} | {v: m for m in paper for v in VARIANTS.get(m, ())}
+    ours = {m: _natu(runs, m, scale) for m in of}
     ours = {m: v for m, v in ours.items() if v}
     if not ours or scale not in runs.heuristics:
         return []
@@ -103,34 +107,42 @@ def table_one(runs: RunsDir, n: int) -> list[str]:
              "| method | paper NATU | paper rank | paper DR | our NATU | our rank | ours / greedy "
              "| our DR vs greedy |", "|---|---|---|---|---|---|---|---|"]
     for method in sorted(ours, key=our_rank.get):
-        natu = np.mean(ours[method])
+        natu, base = np.mean(ours[method]), of[method]
         ratio = f"{natu / greedy:.2f}" if natu > 0 else "< 0"
-        lines.append(f"| {method} | {paper[method]:.3f} | {paper_rank[method]} | "
-                     f"{PAPER_TABLE_I_DR[n][method]} % | {_mean_std(ours[method])} | {our_rank[method]} | "
+        label = method if base == method else f"{method} (paper: {base})"
+        lines.append(f"| {label} | {paper[base]:.3f} | {paper_rank[base]} | "
+                     f"{PAPER_TABLE_I_DR[n][base]} % | {_mean_std(ours[method])} | {our_rank[method]} | "
                      f"{ratio} | {_mean_std(_pairwise(runs, scale, method, 'greedy'))} |")
-    common = sorted(ours)
+    common = sorted(m for m in ours if m in paper)
     rho = spearmanr([paper[m] for m in common], [np.mean(ours[m]) for m in common]).statistic
-    lines += ["", f"Spearman rank correlation of the two NATU columns over these {len(common)} "
-              f"methods: {rho:.2f}.", ""]
+    lines += ["", f"Spearman rank correlation of the two NATU columns over the {len(common)} "
+              f"methods of the paper's table: {rho:.2f}.", ""]
     return lines
 
 
 def table_two(runs: RunsDir, n: int) -> list[str]:
-    """LIA minus no-LIA NATU and the LIA method's pairwise DR over its twin."""
+    """LIA minus no-LIA NATU and the LIA method's pairwise DR over its twin, for each of our
+    pairs (:data:`~sb3_swarm.report.tables.LIA_PAIRS`, with the critic inputs both get)."""
     scale = PAPER_SCALES[n]
     rows = []
-    for (lia, twin), (paper_lia, paper_twin, paper_dr) in PAPER_TABLE_II[n].items():
-        mine, theirs = runs.seeds(lia, scale), runs.seeds(twin, scale)
-        common = sorted(set(mine) & set(theirs))
-        if not common:
-            continue
-        diffs = [np.nanmean(mine[s].evals[scale].natu[lia]) - np.nanmean(theirs[s].evals[scale].natu[twin])
-                 for s in common]
-        rows.append(f"| {lia} - {twin} | {paper_lia - paper_twin:+.3f} | {paper_dr} % | {len(common)} | "
-                    f"{_mean_std(diffs, signed=True)} | {_mean_std(_pairwise(runs, scale, lia, twin))} |")
-    return _section(f"Table II at N = {n} ({scale}): LIA against no LIA",
-                    ["pair", "paper NATU difference", "paper DR (LIA wins)", "our seeds",
-                     "our NATU difference", "our DR (LIA wins)"], rows)
+    for (paper_lia, _), (lia_natu, twin_natu, paper_dr) in PAPER_TABLE_II[n].items():
+        for lia, twin, inputs in LIA_PAIRS:
+            if paper_lia != lia.removesuffix("_paper"):
+                continue
+            mine, theirs = runs.seeds(lia, scale), runs.seeds(twin, scale)
+            common = sorted(set(mine) & set(theirs))
+            if not common:
+                continue
+            diffs = [np.nanmean(mine[s].evals[scale].natu[lia])
+                     - np.nanmean(theirs[s].evals[scale].natu[twin]) for s in common]
+            rows.append(f"| {lia} - {twin} | {inputs} | {lia_natu - twin_natu:+.3f} | {paper_dr} % | "
+                        f"{len(common)} | {_mean_std(diffs, signed=True)} | "
+                        f"{_mean_std(_pairwise(runs, scale, lia, twin))} |")
+    return _section(f"Table II at N = {n} ({scale}): LIA against no LIA (the paper's row: "
+                    f"{', '.join(f'{a} - {b}' for a, b in PAPER_TABLE_II[n])})",
+                    ["our pair", "critic inputs besides LIA", "paper NATU difference",
+                     "paper DR (LIA wins)", "our seeds", "our NATU difference", "our DR (LIA wins)"],
+                    rows)
 
 
 def table_three(runs: RunsDir, train_scale: str = "N60-M10") -> list[str]:
@@ -166,17 +178,21 @@ def table_four(runs: RunsDir) -> list[str]:
                      "our NATU difference", "our DR (+pi wins)"], rows)
 
 
-def compare(runs_dir: str | Path) -> str:
-    """The Markdown of every comparison the sweep in ``runs_dir`` has the runs for."""
+def compare(runs_dir: str | Path, changes: str | Path | None = None) -> str:
+    """The Markdown of every comparison the sweep in ``runs_dir`` has the runs for, after the
+    Markdown of ``changes`` (what changed since the last comparison) if given."""
     runs = load_runs(runs_dir)
     lines = ["# The sweep against the paper, side by side", "",
-             f"Made by `python benchmarks/paper/vs_paper.py {runs_dir}` from the sweep's held-out "
+             f"Made by `python benchmarks/paper/vs_paper.py {runs_dir}"
+             + (f" --changes {changes}" if changes is not None else "") + "` from the sweep's held-out "
              "evaluations (100 scenarios per scale, seeds 100000+). The paper's NATU normaliser is "
              "undefined and differs between its tables, so raw NATU is not comparable: compare ranks, "
              "ratios to greedy, LIA minus no-LIA differences and pairwise DRs. Ours: mean ± std over "
              "training seeds; the paper's: its published figures (10 training runs). DR (Table I): the "
              "paper's is the share of scenarios a method is the best of all; ours here is pairwise "
              "against greedy (the report's Table I has both).", ""]
+    if changes is not None:
+        lines += [Path(changes).read_text().strip(), ""]
     for n in PAPER_TABLE_I_NATU:
         lines += table_one(runs, n) + table_two(runs, n)
     lines += table_three(runs) + table_four(runs)
@@ -186,9 +202,10 @@ def compare(runs_dir: str | Path) -> str:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
     parser.add_argument("runs_dir", help="a sweep's runs dir (or a report's sweep_data)")
+    parser.add_argument("--changes", default=None, help="Markdown put after the introduction")
     parser.add_argument("--out", default=None, help="Markdown file to write (atomically)")
     args = parser.parse_args()
-    text = compare(args.runs_dir)
+    text = compare(args.runs_dir, args.changes)
     print(text)
     if args.out:
         atomic_write_text(args.out, text + "\n")

@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from sb3_swarm.envs.config import parse_preset
-from sb3_swarm.sweep.runner import DONE, HEURISTICS_DIR, portable_command
+from sb3_swarm.sweep.runner import DONE, HEURISTICS_DIR, UNFINISHED, portable_command
 from sb3_swarm.zoo.callbacks import EVALUATIONS_FILE
 
 
@@ -117,12 +117,24 @@ def load_runs(root: str | Path) -> RunsDir:
     return result
 
 
+def _why_unfinished(folder: Path) -> dict:
+    """What an unfinished run's folder says of it (its ``unfinished.json``, a capped ``done.json``)."""
+    for name in (UNFINISHED, DONE):
+        try:
+            record = json.loads((folder / name).read_text())
+        except (OSError, ValueError):
+            continue
+        return {key: record[key] for key in ("timesteps", "budget", "capped") if key in record}
+    return {"state": "no done.json"}
+
+
 def copy_inputs(root: str | Path, dest: str | Path) -> Path:
     """Copy what :func:`load_runs` reads from ``root`` (not the models) into ``dest``.
 
     The finished runs' ``done.json`` (their ``command`` without the paths of this machine),
-    evaluation CSVs and validation curves and the heuristics' evaluations, so that a report can
-    ship with the data it was made from. ``dest`` is replaced as a whole: built beside it, then
+    evaluation CSVs and validation curves, the heuristics' evaluations, and an
+    ``unfinished.json`` for each unfinished run, so that a report can ship with the data it was
+    made from. ``dest`` is replaced as a whole: built beside it, then
     swapped in.
     """
     runs = load_runs(root)
@@ -144,6 +156,10 @@ def copy_inputs(root: str | Path, dest: str | Path) -> Path:
     for run in runs.runs:
         done = {**run.done, "command": portable_command(run.done["command"])}
         (building / run.folder / DONE).write_text(json.dumps(done, indent=2, sort_keys=True) + "\n")
+    for folder in runs.incomplete:  # a marker, so that the copy lists them as unfinished too
+        (building / folder).mkdir(parents=True, exist_ok=True)
+        (building / folder / UNFINISHED).write_text(json.dumps(_why_unfinished(runs.root / folder),
+                                                               indent=2, sort_keys=True) + "\n")
     old = dest.with_name(f".{dest.name}.{os.getpid()}.old")
     if dest.exists():
         os.replace(dest, old)
