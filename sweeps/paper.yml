@@ -15,17 +15,33 @@
 # with the same critic inputs as each LIA_MADDPG entry (maddpg_paper, maddpg_extra: Table II
 # then measures LIA alone), and the independent learners on a flat MLP (dqn_mlp, ddpg_mlp,
 # ppo_mlp) beside those with the per-task encoder (dqn, ddpg, ppo).
-# 17 algorithms x 3 scales x 10 seeds = 510 runs: a cluster's job, not a 2-core session's
+# And the shipped policies' recipes (lia_maddpg_dagger, lia_mappo_dagger: DAgger from the oracle,
+# then RL fine-tuning; max_tasks 10 so the recipe's imitation scales fit at every training scale).
+# 19 algorithms x 3 scales x 10 seeds = 570 runs: a cluster's job, not a 2-core session's
 # (see sweeps/session*.yml).
 name: paper
 seeds: 10
 scales: [N30-M5, N60-M10, N90-M10]
-heuristics: [greedy, greedy_utility, oracle]
+heuristics: [random, greedy, greedy_utility, local_auction, cbaa, oracle]
 train: {eval_freq: 25000, eval_episodes: 10, save_freq: 50000}   # validation seeds 90000+
 eval: {scenarios: 100, first_seed: 100000}
 scalability:
   - {train_scale: N60-M10, run_scales: [N30-M5, N100-M8, N300-M10]}
 algorithms:
+  lia_mappo_dagger:
+    algo: lia_mappo
+    conf: zoo_configs/lia_mappo_dagger.yml
+    conf_entry: N60-M10
+    budget: {N30-M5: 90000, N60-M10: 180000, N90-M10: 270000}
+    wall_clock_cap_s: 14400
+    env_kwargs: {max_tasks: 10}
+  lia_maddpg_dagger:
+    algo: lia_maddpg
+    conf: zoo_configs/lia_maddpg_dagger.yml
+    conf_entry: N60-M10
+    budget: {N30-M5: 90000, N60-M10: 120000, N90-M10: 180000}
+    wall_clock_cap_s: 14400
+    env_kwargs: {max_tasks: 10}
   lia_maddpg:
     conf: zoo_configs/lia_maddpg.yml
     conf_entry: N60-M10              # for N90-M10

@@ -14,18 +14,39 @@
 # dqn_mlp, ddpg_mlp, ppo_mlp: these runs were made as dqn, ddpg, ppo with the flat-MLP yamls of
 # the time (now zoo_configs/*_mlp.yml) and relabelled (benchmarks/paper/relabel_runs.py) when
 # zoo_configs/{dqn,ddpg,ppo}.yml took the per-task encoder (those: sweeps/session_fair.yml).
+# lia_maddpg_dagger, lia_mappo_dagger (added in session 5): the shipped policies' recipes
+# (zoo_configs/*_dagger.yml, layout v2, DAgger from the oracle then RL fine-tuning) at both
+# training scales; their N60-M10 entry serves N30-M5 too, with max_tasks 10 so that the recipe's
+# imitation scales (N60-M10, N45-M6, N150-M10, N240-M8) fit, and the RL budget scaled to the
+# robots (LIA_MADDPG: 3000 swarm steps, 1000 of them with actor updates). The heuristics are the
+# whole ladder (local_auction and cbaa added in session 5).
 #
 #   sb3-swarm sweep --spec sweeps/session.yml --runs-dir runs/session --workers 2
 #   sb3-swarm report runs/session --out benchmarks/paper/session
 name: session
 seeds: [0, 1, 2]
 scales: [N30-M5, N60-M10]
-heuristics: [greedy, greedy_utility, oracle]
+heuristics: [random, greedy, greedy_utility, local_auction, cbaa, oracle]
 train: {eval_freq: 50000, eval_episodes: 5, save_freq: 100000}
 eval: {scenarios: 100, first_seed: 100000}
 scalability:
-  - {train_scale: N60-M10, run_scales: [N30-M5, N100-M8, N300-M10], algorithms: [lia_maddpg, lia_mappo]}
+  - {train_scale: N60-M10, run_scales: [N30-M5, N100-M8, N300-M10], algorithms: [lia_maddpg, lia_mappo, lia_maddpg_dagger,
+                                                                        lia_mappo_dagger]}
 algorithms:
+  lia_mappo_dagger:
+    algo: lia_mappo
+    conf: zoo_configs/lia_mappo_dagger.yml
+    conf_entry: N60-M10
+    budget: {N30-M5: 90000, N60-M10: 180000}
+    wall_clock_cap_s: 3600
+    env_kwargs: {max_tasks: 10}
+  lia_maddpg_dagger:
+    algo: lia_maddpg
+    conf: zoo_configs/lia_maddpg_dagger.yml
+    conf_entry: N60-M10
+    budget: {N30-M5: 90000, N60-M10: 120000}
+    wall_clock_cap_s: 3600
+    env_kwargs: {max_tasks: 10}
   lia_maddpg:
     conf: zoo_configs/lia_maddpg.yml
     budget: {N30-M5: 90000, N60-M10: 180000}

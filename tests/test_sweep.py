@@ -69,6 +69,7 @@ def _algo(name, **changes):
     ({"scales": ["N6"]}, "scales[0]: unknown preset"),
     ({"scales": None}, "scales: is required"),
     ({"algorithms": _algo("sac")}, "algorithms.sac: unknown algorithm"),
+    ({"algorithms": _algo("mine", algo="sac")}, "algorithms.mine.algo: unknown algorithm 'sac'"),
     ({"algorithms": _algo("lia_maddpg", budget=-3)}, "algorithms.lia_maddpg.budget: must be >= 1"),
     ({"algorithms": _algo("lia_maddpg", budget={"N30-M5": 10})},
      "algorithms.lia_maddpg.budget: no budget for scale(s) ['N6-M2']"),
@@ -105,7 +106,11 @@ def test_shipped_specs_are_valid(monkeypatch):
     # the session's scalability entry names the algorithms it applies to
     extra = {r.key: r.eval_scales for r in session.runs() if len(r.eval_scales) > 1}
     assert extra == {f"{a}/N60-M10/seed{k}": ("N60-M10", "N30-M5", "N100-M8", "N300-M10")
-                     for a in ("lia_maddpg", "lia_mappo") for k in range(3)}
+                     for a in ("lia_maddpg", "lia_mappo", "lia_maddpg_dagger", "lia_mappo_dagger")
+                     for k in range(3)}
+    # a label that is not an algorithm trains the one its entry names
+    dagger = {a.name: a.algo for a in session.algorithms if a.name.endswith("_dagger")}
+    assert dagger == {"lia_maddpg_dagger": "lia_maddpg", "lia_mappo_dagger": "lia_mappo"}
     fair, twins = load_spec("sweeps/session_fair.yml"), load_spec("sweeps/session_twins.yml")
     session_names = {a.name for spec in (session, fair, twins) for a in spec.algorithms}
     assert session_names == {a.name for a in paper.algorithms}

@@ -126,7 +126,7 @@ def _evaluate(methods: list[str], labels: dict[str, str], spec: SweepSpec, scale
 
 def _zoo_run(train_dir: Path, run: RunSpec) -> Path | None:
     """The launcher's run folder (``train/<algo>/<scale>_<id>``), if it made one."""
-    found = sorted((train_dir / run.algo.name).glob(f"{run.scale}_*"))
+    found = sorted((train_dir / run.algo.algo).glob(f"{run.scale}_*"))
     return found[-1] if found else None
 
 
@@ -142,7 +142,7 @@ def train_command(spec: SweepSpec, run: RunSpec, folder: Path) -> list[str]:
     if run.scale not in content and "default" not in content:
         conf = folder / "conf.yml"
         atomic_write_text(conf, yaml.safe_dump({run.scale: content[algo.conf_entry]}, sort_keys=False))
-    command = [sys.executable, "-m", "sb3_swarm.train", "--algo", algo.name, "--env", run.scale,
+    command = [sys.executable, "-m", "sb3_swarm.train", "--algo", algo.algo, "--env", run.scale,
                "--conf", str(conf), "--seed", str(run.seed), "-n", str(algo.budget[run.scale]),
                "-f", str(folder / "train"), "--num-threads", "1",
                "--eval-freq", str(spec.train["eval_freq"]),

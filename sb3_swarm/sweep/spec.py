@@ -10,7 +10,8 @@ A spec looks like::
     train: {eval_freq: 25000, eval_episodes: 5, save_freq: 50000}
     eval: {scenarios: 100, first_seed: 100000}
     algorithms:
-      lia_maddpg:
+      lia_maddpg:                    # the run's label (its row in the report)
+        algo: lia_maddpg             # optional: the algorithm trained (default: the label)
         conf: zoo_configs/lia_maddpg.yml
         budget: {N30-M5: 90000, N60-M10: 420000}   # timesteps (or one int for every scale)
         wall_clock_cap_s: 3600       # per attempt: a safety net; a capped run is left unfinished
@@ -40,7 +41,7 @@ from sb3_swarm.evaluation.methods import HEURISTICS
 
 TOP_KEYS = {"name", "seeds", "scales", "env_kwargs", "heuristics", "train", "eval", "algorithms",
             "scalability"}
-ALGO_KEYS = {"conf", "budget", "wall_clock_cap_s", "conf_entry", "hyperparams", "env_kwargs"}
+ALGO_KEYS = {"algo", "conf", "budget", "wall_clock_cap_s", "conf_entry", "hyperparams", "env_kwargs"}
 TRAIN_DEFAULTS = {"eval_freq": 25_000, "eval_episodes": 5, "save_freq": -1}
 EVAL_DEFAULTS = {"scenarios": 100, "first_seed": HELD_OUT_FIRST_SEED}
 
@@ -51,7 +52,8 @@ class SpecError(ValueError):
 
 @dataclass(frozen=True)
 class AlgorithmSpec:
-    """How one algorithm of the sweep is trained."""
+    """How one algorithm of the sweep is trained: ``name`` labels its runs, ``algo`` is the
+    registered algorithm trained (``sb3-swarm train --algo``)."""
 
     name: str
     conf: Path
@@ -60,6 +62,11 @@ class AlgorithmSpec:
     conf_entry: str | None = None
     hyperparams: dict[str, Any] = field(default_factory=dict)
     env_kwargs: dict[str, Any] = field(default_factory=dict)  # for training, over the spec's
+    algo: str = ""
+
+    def __post_init__(self) -> None:
+        if not self.algo:
+            object.__setattr__(self, "algo", self.name)
 
 
 @dataclass(frozen=True)
@@ -161,9 +168,13 @@ def _algorithm(path: Path, name: Any, entry: Any, scales: tuple[str, ...]) -> Al
     from sb3_swarm.zoo.algorithms import ZOO_ALGORITHMS
 
     where = f"algorithms.{name}"
-    if name not in ZOO_ALGORITHMS:
-        raise _fail(path, where, f"unknown algorithm; known: {', '.join(sorted(ZOO_ALGORITHMS))}")
+    if not isinstance(name, str) or not name or "/" in name:
+        raise _fail(path, where, "a label must be a non-empty string without '/'")
     entry = _mapping(path, where, entry, ALGO_KEYS)
+    algo = entry.get("algo", name)
+    if algo not in ZOO_ALGORITHMS:
+        raise _fail(path, f"{where}.algo" if "algo" in entry else where,
+                    f"unknown algorithm {algo!r}; known: {', '.join(sorted(ZOO_ALGORITHMS))}")
     for key in ("conf", "budget", "wall_clock_cap_s"):
         if key not in entry:
             raise _fail(path, f"{where}.{key}", "is required")
@@ -200,7 +211,7 @@ def _algorithm(path: Path, name: Any, entry: Any, scales: tuple[str, ...]) -> Al
         make_config(preset=scales[0], **env_kwargs)
     except ConfigError as error:
         raise _fail(path, f"{where}.env_kwargs", str(error)) from None
-    return AlgorithmSpec(name, conf, budget, float(cap), conf_entry, hyperparams, env_kwargs)
+    return AlgorithmSpec(name, conf, budget, float(cap), conf_entry, hyperparams, env_kwargs, algo)
 
 
 def load_spec(path: str | Path) -> SweepSpec:
