@@ -10,10 +10,11 @@ from collections.abc import Callable, Sequence
 import yaml
 
 from sb3_swarm.argparsing import OneLineParser
-from sb3_swarm.envs.config import ConfigError, make_config
+from sb3_swarm.common.errors import SwarmError, run_entry
+from sb3_swarm.envs.config import make_config
 
 
-class CommandError(Exception):
+class CommandError(SwarmError):
     """A failure to report as one line on stderr."""
 
 
@@ -254,24 +255,21 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; every failure is one line on stderr and exit status 2."""
     parser = build_parser()
-    try:
+    args = None
+
+    def parse() -> None:
+        nonlocal args
         args = parser.parse_args(argv)
-    except SystemExit as done:  # --help, or a usage error already printed in one line
-        return done.code if isinstance(done.code, int) else 2
-    if args.func is None:  # train, quickstart, enjoy: they report their own errors
+
+    code = run_entry("sb3-swarm", parse)
+    if args is None:  # --help, or a usage error already printed in one line
+        return code
+    if args.func is None:  # train, quickstart, enjoy: their own parsers, the same error path
         import importlib
 
         return importlib.import_module(DELEGATED[args.command][1]).main(args.args)
     func: Callable[[argparse.Namespace], None] = args.func
-    try:
-        func(args)
-    except KeyboardInterrupt:
-        print("sb3-swarm: interrupted", file=sys.stderr)
-        return 130
-    except (CommandError, ConfigError, ValueError, ImportError, OSError) as error:
-        print(f"sb3-swarm {args.command}: error: {error}", file=sys.stderr)
-        return 2
-    return 0
+    return run_entry(f"sb3-swarm {args.command}", lambda: func(args))
 
 
 if __name__ == "__main__":

@@ -18,6 +18,7 @@ from typing import Any
 import yaml
 
 from sb3_swarm.argparsing import OneLineParser
+from sb3_swarm.common.errors import SwarmError, run_entry
 
 PROG = "sb3-swarm enjoy"
 DESCRIPTION = """\
@@ -36,7 +37,7 @@ examples:
 """
 
 
-class EnjoyError(ValueError):
+class EnjoyError(SwarmError, ValueError):
     """The run or its model cannot be found or used; the message says which and why."""
 
 
@@ -95,7 +96,7 @@ def model_file(run: Path, env: str, load_best: bool = False,
                load_last_checkpoint: bool = False) -> Path:
     """The model zip of ``run`` to load; :class:`EnjoyError` naming the file if it is missing."""
     if load_last_checkpoint:
-        from sb3_swarm.zoo.checkpoint import CheckpointError, read_checkpoint
+        from sb3_swarm.common.checkpoint import CheckpointError, read_checkpoint
 
         try:
             return read_checkpoint(run).model_path
@@ -180,17 +181,10 @@ def _evaluate(model: str, config: Any, args: argparse.Namespace) -> dict[str, An
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Command-line entry: 0 on success, 2 with one line on stderr on errors."""
-    try:
+    def run() -> None:
         enjoy(argv)
-    except SystemExit as done:  # --help, or a usage error already printed in one line
-        return done.code if isinstance(done.code, int) else 2
-    except KeyboardInterrupt:
-        print(f"{PROG}: interrupted", file=sys.stderr)
-        return 130
-    except (ValueError, OSError, ImportError) as error:  # EnjoyError, ConfigError, mismatches
-        print(f"{PROG}: error: {error}", file=sys.stderr)
-        return 2
-    return 0
+
+    return run_entry(PROG, run)
 
 
 if __name__ == "__main__":

@@ -22,6 +22,7 @@ import numpy as np
 import yaml
 
 from sb3_swarm.argparsing import OneLineParser
+from sb3_swarm.common.errors import SwarmError, run_entry
 from sb3_swarm.evaluation.evaluate import HELD_OUT_FIRST_SEED
 
 PROG = "sb3-swarm quickstart"
@@ -77,7 +78,7 @@ judged against local_auction first: it has the same information.
 """
 
 
-class QuickstartError(ValueError):
+class QuickstartError(SwarmError, ValueError):
     """A quickstart failure, reported as one line."""
 
 
@@ -107,7 +108,7 @@ def plot_learning_curve(evaluations: dict[str, np.ndarray], path: str | Path,
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
-    from sb3_swarm.zoo.checkpoint import atomic_save
+    from sb3_swarm.common.files import atomic_save
 
     fig = Figure(figsize=(6.4, 4.0), dpi=100)
     FigureCanvasAgg(fig)
@@ -146,9 +147,9 @@ def quickstart(out: str | Path = "runs/quickstart", timesteps: int | None = None
 
     Raises :class:`KeyboardInterrupt` after Ctrl-C (the launcher has written a checkpoint).
     """
+    from sb3_swarm.common.files import atomic_write_text
     from sb3_swarm.evaluation.report import LEGEND
     from sb3_swarm.train import train
-    from sb3_swarm.zoo.checkpoint import atomic_text
 
     timesteps = DEFAULT_TIMESTEPS if timesteps is None else timesteps
     for name, value in (("timesteps", timesteps), ("scenarios", scenarios),
@@ -161,7 +162,7 @@ def quickstart(out: str | Path = "runs/quickstart", timesteps: int | None = None
     out.mkdir(parents=True, exist_ok=True)
     start = time.perf_counter()
     conf = out / "hyperparams.yml"
-    atomic_text(conf, "# LIA_MADDPG hyperparameters of sb3-swarm quickstart (the N30-M5 entry of "
+    atomic_write_text(conf, "# LIA_MADDPG hyperparameters of sb3-swarm quickstart (the N30-M5 entry of "
                       "zoo_configs/lia_maddpg.yml)\n"
                       + yaml.safe_dump({ENV: HYPERPARAMS}, sort_keys=False))
     eval_freq = max(timesteps // EVAL_POINTS, 1)
@@ -199,7 +200,7 @@ def quickstart(out: str | Path = "runs/quickstart", timesteps: int | None = None
               f"{validation_scenarios} scenario{'s' if validation_scenarios > 1 else ''} from "
               f"seed 90000)" if model_path == best and natu.size
               else f"the final model `{model_path.name}`")
-    atomic_text(paths["summary"], f"""# sb3-swarm quickstart: LIA_MADDPG on {ENV}
+    atomic_write_text(paths["summary"], f"""# sb3-swarm quickstart: LIA_MADDPG on {ENV}
 
 - Training: {timesteps} timesteps ({timesteps // 30} swarm steps x 30 robots), seed {seed},
   {train_seconds:.0f} s, with the recommended hyperparameters (`hyperparams.yml`: those of
@@ -234,7 +235,6 @@ def _evaluate(model_path: Path, scenarios: int, out: Path) -> dict[str, Any]:
     from sb3_swarm.envs.config import make_config
     from sb3_swarm.evaluation import evaluate_methods, markdown_table, resolve_method, write_results
     from sb3_swarm.heuristics import LADDER
-    from sb3_swarm.zoo.checkpoint import usual_mode
 
     print(f"[quickstart] evaluating {model_path.name} and the heuristics on {scenarios} held-out "
           f"scenarios (seeds {HELD_OUT_FIRST_SEED}-{HELD_OUT_FIRST_SEED + scenarios - 1})",
@@ -247,33 +247,18 @@ def _evaluate(model_path: Path, scenarios: int, out: Path) -> dict[str, Any]:
                                      first_seed=HELD_OUT_FIRST_SEED, progress=True)
     title = f"{ENV}: {scenarios} held-out scenarios from seed {HELD_OUT_FIRST_SEED}"
     write_results(out, rows, summary, title)
-    for name in ("scenarios.csv", "summary.csv", "summary.md"):
-        usual_mode(out / name)
     return {"config": config, "summary": summary, "table": markdown_table(summary),
             "title": title, "seconds": time.perf_counter() - start}
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Command-line entry: 0 on success, 130 after Ctrl-C, 2 with one line on stderr on errors."""
-    try:
+    def run() -> None:
         args = build_parser().parse_args(argv)
-    except SystemExit as done:  # --help, or a usage error already printed in one line
-        return done.code if isinstance(done.code, int) else 2
-    from sb3_swarm.common.metadata import ModelMismatchError
-    from sb3_swarm.envs.config import ConfigError
-    from sb3_swarm.zoo import CheckpointError, TrainError
-
-    try:
         quickstart(args.out, args.timesteps, args.seed, args.scenarios, args.validation_scenarios,
                    args.episode_steps, args.verbose)
-    except KeyboardInterrupt:
-        print(f"{PROG}: interrupted", file=sys.stderr)
-        return 130
-    except (QuickstartError, TrainError, CheckpointError, ConfigError, ModelMismatchError,
-            FileNotFoundError, PermissionError) as error:
-        print(f"{PROG}: error: {error}", file=sys.stderr)
-        return 2
-    return 0
+
+    return run_entry(PROG, run)
 
 
 if __name__ == "__main__":

@@ -155,7 +155,7 @@ class TrainResult:
 
 
 def _resolve_resume(args: argparse.Namespace):
-    from sb3_swarm.zoo.checkpoint import CheckpointError, read_checkpoint
+    from sb3_swarm.common.checkpoint import CheckpointError, read_checkpoint
     from sb3_swarm.zoo.exp_manager import RESUMED_ARGS
 
     checkpoint = read_checkpoint(args.resume)
@@ -189,15 +189,16 @@ def train(argv: Sequence[str] | None = None) -> TrainResult:
     import torch as th
     from stable_baselines3.common.utils import set_random_seed
 
-    from sb3_swarm.zoo import ZOO_ALGORITHMS, register_with_zoo
+    from sb3_swarm.algorithms import ALGORITHMS
     from sb3_swarm.zoo.exp_manager import SwarmExperimentManager, TrainError
+    from sb3_swarm.zoo.registration import register_with_zoo
 
     register_with_zoo()
     checkpoint = _resolve_resume(args) if args.resume else None
     if args.algo is None:
-        raise TrainError(f"--algo is required; known: {', '.join(sorted(ZOO_ALGORITHMS))}")
-    if args.algo not in ZOO_ALGORITHMS:
-        raise TrainError(f"unknown algorithm {args.algo!r}; known: {', '.join(sorted(ZOO_ALGORITHMS))}")
+        raise TrainError(f"--algo is required; known: {', '.join(sorted(ALGORITHMS))}")
+    if args.algo not in ALGORITHMS:
+        raise TrainError(f"unknown algorithm {args.algo!r}; known: {', '.join(sorted(ALGORITHMS))}")
     if args.env is None:
         raise TrainError("--env is required (a preset such as N60-M10, or N<robots>-M<tasks>)")
     if checkpoint is None and args.conf_file is None:
@@ -263,24 +264,14 @@ def print_outcome(result: TrainResult) -> None:
 def main(argv: Sequence[str] | None = None) -> int:
     """Command-line entry: 0 on success, 130 after Ctrl-C (a checkpoint was written),
     2 with one line on stderr for any error."""
-    from sb3_swarm.common.metadata import ModelMismatchError
-    from sb3_swarm.envs.config import ConfigError
-    from sb3_swarm.zoo.checkpoint import CheckpointError
-    from sb3_swarm.zoo.exp_manager import TrainError
+    from sb3_swarm.common.errors import run_entry
 
-    try:
+    def run() -> int:
         result = train(argv)
-    except SystemExit as done:  # --help, or a usage error already printed in one line
-        return done.code if isinstance(done.code, int) else 2
-    except KeyboardInterrupt:
-        print(f"{PROG}: interrupted", file=sys.stderr)
-        return 130
-    except (TrainError, CheckpointError, ConfigError, ModelMismatchError, FileNotFoundError,
-            PermissionError) as error:
-        print(f"{PROG}: error: {error}", file=sys.stderr)
-        return 2
-    print_outcome(result)
-    return 130 if result.interrupted else 0
+        print_outcome(result)
+        return 130 if result.interrupted else 0
+
+    return run_entry(PROG, run)
 
 
 if __name__ == "__main__":

@@ -1,4 +1,4 @@
-# The paper's grid (section 4, DESIGN §6): every algorithm of zoo_configs/ trained at
+# The paper's grid (section 4, docs/design.md §6): every algorithm of zoo_configs/ trained at
 # N = 30 / 60 / 90 with 10 training seeds, evaluated with and without policy improvement (+pi)
 # on the standard held-out suite (100 scenarios from seed 100000); the N60-M10 models also
 # run at N30-M5, N100-M8 and N300-M10 (the scalability test, Tables III / IV).
@@ -53,17 +53,20 @@ algorithms:
     budget: {N30-M5: 90000, N60-M10: 300000, N90-M10: 450000}
     wall_clock_cap_s: 14400
   lia_maddpg_paper:
+    algo: lia_maddpg
     conf: zoo_configs/lia_maddpg_paper.yml
     conf_entry: N60-M10              # for N90-M10
     budget: {N30-M5: 90000, N60-M10: 420000, N90-M10: 630000}
     wall_clock_cap_s: 14400
   maddpg_paper:
+    algo: lia_maddpg
     conf: zoo_configs/lia_maddpg_paper.yml
     conf_entry: N60-M10              # for N90-M10
     budget: {N30-M5: 90000, N60-M10: 420000, N90-M10: 630000}
     wall_clock_cap_s: 14400
     hyperparams: {critic_input: joint}
   maddpg_extra:
+    algo: lia_maddpg
     conf: zoo_configs/maddpg.yml
     conf_entry: N60-M10              # for N90-M10
     budget: {N30-M5: 90000, N60-M10: 300000, N90-M10: 450000}
@@ -75,6 +78,7 @@ algorithms:
     budget: {N30-M5: 600000, N60-M10: 900000, N90-M10: 1350000}
     wall_clock_cap_s: 14400
   dqn_mlp:
+    algo: dqn
     conf: zoo_configs/dqn_mlp.yml
     conf_entry: N60-M10              # for N90-M10
     budget: {N30-M5: 600000, N60-M10: 900000, N90-M10: 1350000}
@@ -85,6 +89,7 @@ algorithms:
     budget: {N30-M5: 150000, N60-M10: 300000, N90-M10: 450000}
     wall_clock_cap_s: 14400
   ddpg_mlp:
+    algo: ddpg
     conf: zoo_configs/ddpg_mlp.yml
     conf_entry: N60-M10              # for N90-M10
     budget: {N30-M5: 150000, N60-M10: 300000, N90-M10: 450000}
@@ -95,6 +100,7 @@ algorithms:
     budget: {N30-M5: 450000, N60-M10: 900000, N90-M10: 1350000}
     wall_clock_cap_s: 14400
   ppo_mlp:
+    algo: ppo
     conf: zoo_configs/ppo_mlp.yml
     conf_entry: N60-M10              # for N90-M10
     budget: {N30-M5: 450000, N60-M10: 900000, N90-M10: 1350000}

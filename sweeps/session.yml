@@ -56,14 +56,17 @@ algorithms:
     budget: {N30-M5: 90000, N60-M10: 180000}
     wall_clock_cap_s: 1200
   dqn_mlp:
+    algo: dqn
     conf: zoo_configs/dqn_mlp.yml
     budget: {N30-M5: 600000, N60-M10: 900000}
     wall_clock_cap_s: 600
   ddpg_mlp:
+    algo: ddpg
     conf: zoo_configs/ddpg_mlp.yml
     budget: {N30-M5: 150000, N60-M10: 300000}
     wall_clock_cap_s: 600
   ppo_mlp:
+    algo: ppo
     conf: zoo_configs/ppo_mlp.yml
     budget: {N30-M5: 450000, N60-M10: 900000}
     wall_clock_cap_s: 600

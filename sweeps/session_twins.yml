@@ -21,17 +21,20 @@ train: {eval_freq: 50000, eval_episodes: 5, save_freq: 100000}
 eval: {scenarios: 100, first_seed: 100000}
 algorithms:
   lia_maddpg_paper:
+    algo: lia_maddpg
     conf: zoo_configs/lia_maddpg_paper.yml
     budget: {N30-M5: 90000}
     wall_clock_cap_s: 7200
     env_kwargs: {obs_layout: v1}
   maddpg_paper:
+    algo: lia_maddpg
     conf: zoo_configs/lia_maddpg_paper.yml
     budget: {N30-M5: 90000}
     wall_clock_cap_s: 7200
     hyperparams: {critic_input: joint}
     env_kwargs: {obs_layout: v1}
   maddpg_extra:
+    algo: lia_maddpg
     conf: zoo_configs/maddpg.yml
     budget: {N30-M5: 90000}
     wall_clock_cap_s: 7200

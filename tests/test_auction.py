@@ -20,7 +20,7 @@ def advance(world: SwarmWorld, steps: int, seed: int = 0) -> None:
 
 
 def local_auction_reference(world: SwarmWorld) -> np.ndarray:
-    """The rule of DESIGN §5 written robot by robot, as a reference."""
+    """The rule of docs/design.md §5 written robot by robot, as a reference."""
     distances = world.distances()
     utility = greedy_scores(world, 1.0)
     room = np.maximum(world.capacity - world.task_bound, 0)
@@ -102,7 +102,7 @@ def test_cbaa_with_one_round_is_not_converged():
 
 
 def test_ladder_order_on_held_out_scenarios():
-    """The ladder of DESIGN §5 holds at N60-M10 (on 6 scenarios, margins as measured on 30)."""
+    """The ladder of docs/design.md §5 holds at N60-M10 (on 6 scenarios, margins as measured on 30)."""
     config = make_config(preset="N60-M10")
     _, summary = evaluate_methods(["greedy_utility", "local_auction", "cbaa", "oracle"], config,
                                   n_scenarios=6, first_seed=100_000)

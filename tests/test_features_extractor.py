@@ -99,3 +99,18 @@ def test_zoo_yamls_use_it_and_the_mlp_rows_do_not(algo):
         for entry in raw.values():
             kwargs = eval(entry["policy_kwargs"])
             assert (kwargs.get("features_extractor_class") is PerTaskExtractor) is uses, name
+
+
+def test_the_launcher_fits_the_extractor_to_the_env(tmp_path):
+    """A non-default alpha and binding distance reach SB3's DQN through the zoo yaml."""
+    from sb3_swarm.train import train
+
+    entry = yaml.safe_load(open("zoo_configs/dqn.yml"))["N30-M5"]
+    conf = tmp_path / "dqn.yml"
+    conf.write_text(yaml.safe_dump({"N6-M2": {**entry, "n_timesteps": 60}}))
+    result = train(["--algo", "dqn", "--env", "N6-M2", "--conf", str(conf), "-f", str(tmp_path),
+                    "--seed", "0", "--eval-freq", "-1", "--verbose", "0",
+                    "--env-kwargs", "max_cycles:10", "alpha:3", "d_bind:60.0",
+                    "-params", "learning_starts:20", "batch_size:4", "buffer_size:500"])
+    extractor = next(m for m in result.model.policy.modules() if isinstance(m, PerTaskExtractor))
+    assert extractor.view.alpha == 3 and extractor.view.bind_distance == pytest.approx(0.06)

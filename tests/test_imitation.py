@@ -9,7 +9,8 @@ from sb3_swarm.common.imitation import ActorPolicy, DAggerConfig, dagger, imitat
 from sb3_swarm.common.observation import ObservationView
 from sb3_swarm.common.torch_layers import SwarmActor
 from sb3_swarm.envs import make_config
-from sb3_swarm.envs.world import SwarmWorld, observation_size
+from sb3_swarm.envs.layout import observation_size
+from sb3_swarm.envs.world import SwarmWorld
 from sb3_swarm.evaluation import evaluate_methods
 from sb3_swarm.heuristics import make_heuristic
 

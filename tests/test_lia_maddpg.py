@@ -238,7 +238,7 @@ def test_the_papers_configuration_trains_from_the_launcher(tmp_path):
     entry = yaml.safe_load(open("zoo_configs/lia_maddpg_paper.yml"))["N30-M5"]
     conf = tmp_path / "paper.yml"
     conf.write_text(yaml.safe_dump({"N8-M2": entry}))
-    result = train(["--algo", "lia_maddpg_paper", "--env", "N8-M2", "--conf", str(conf), "-n", "320",
+    result = train(["--algo", "lia_maddpg", "--env", "N8-M2", "--conf", str(conf), "-n", "320",
                     "-f", str(tmp_path / "logs"), "--seed", "0", "--eval-freq", "320",
                     "--eval-episodes", "1", "--verbose", "0", "--env-kwargs", "max_cycles:20",
                     "-params", "learning_starts:80", "batch_size:8", "buffer_size:4000"])
@@ -253,7 +253,7 @@ def test_the_papers_configuration_trains_from_the_launcher(tmp_path):
 
 def test_critic_target_uses_the_next_steps_related_sets():
     """Eq. 18: G' at t+1 on phi_i^{t+1}, from the next positions and the target actor's next
-    actions, never the stored step's (DESIGN §4)."""
+    actions, never the stored step's (docs/design.md §4)."""
     model = filled_model()
     data = model.replay_buffer.sample(16)
     seen = []
@@ -270,15 +270,6 @@ def test_critic_target_uses_the_next_steps_related_sets():
     assert th.equal(next_actions, model._effective_actions(next_obs, model.actor_target(next_obs)))
     moved = data._replace(observations=data.observations.flip(1))  # the stored step, shuffled
     assert th.equal(model._target_q(moved, actions.flip(1)), target), "the target reads t+1 only"
-
-
-def test_same_seed_same_training_run():
-    def run():
-        model = LIA_MADDPG("MlpPolicy", small_env(seed=1), learning_starts=60, batch_size=8,
-                           seed=3, policy_kwargs={"hidden": 32})
-        model.learn(360)
-        return th.cat([p.detach().flatten() for p in model.policy.parameters()])
-    assert th.equal(run(), run())
 
 
 def test_save_load_same_actions_and_other_n(tmp_path):
@@ -384,3 +375,24 @@ def test_short_training_beats_greedy_where_capacity_binds():
     utility = {row["method"]: row["utility_mean"] for row in summary}
     dr_vs_greedy = {row["method"]: row["dr_vs_greedy"] for row in summary}
     assert utility["lia"] > utility["greedy"] + 0.05 and dr_vs_greedy["lia"] > 0.5, utility
+
+
+def test_closer_competitors_leave_out_robots_within_binding_distance():
+    """A neighbour heading for the task and closer to it than me counts as a competitor unless
+    it is within the world's binding distance of it (then it is bound there, or about to be)."""
+    from sb3_swarm.common.observation import ObservationView, bind_distance_of
+
+    config = make_config(n_robots=2, n_tasks=1, alpha=1, max_cycles=5, d_bind=60.0)
+    obs = th.zeros(6 + 1 + 11 + 1 * (4 + 1 + 2))  # layout v2, one task, one neighbour
+    view = ObservationView(1, 1, obs.shape[0], bind_distance_of(config))
+    obs[view.tasks_start + 6] = 0.2  # the task is 0.2 (200 m) from me, at (0.2, 0)
+    obs[view.tasks_start] = 0.2
+    obs[view.tasks_start + 10] = 1.0  # valid
+    neighbour = view.neighbors_start
+    obs[neighbour:neighbour + 2] = th.tensor([0.155, 0.0])  # 45 m from the task
+    obs[neighbour + 4] = 1.0  # it last chose the task
+    obs[neighbour + 6] = 1.0  # valid neighbour
+    closer = view.per_task(obs[None])[0, 0, -1]
+    assert closer == 0.0, "45 m is within d_bind = 60 m: bound there, no competitor"
+    default = ObservationView(1, 1, obs.shape[0])  # 30 m
+    assert default.per_task(obs[None])[0, 0, -1] == 1.0

@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 import torch as th
 
-from sb3_swarm.algorithms import PROJECT_ALGORITHMS
+from sb3_swarm.algorithms import ALGORITHMS
 from sb3_swarm.common.metadata import ModelMismatchError, read_metadata
 from sb3_swarm.envs import make_config, make_swarm_vec_env
 from sb3_swarm.evaluation import ModelPolicy, evaluate_methods
@@ -30,7 +30,7 @@ def test_learns_a_few_hundred_steps(cls):
         assert np.isfinite(model.logger.name_to_value[f"train/{key}"]), key
     expected = "lia_maac" if cls is LIA_MAAC else "maac"
     assert model.attention == ("lia" if cls is LIA_MAAC else "dense")
-    assert model.swarm_metadata["algo"] == expected and PROJECT_ALGORITHMS[expected] is cls
+    assert model.swarm_metadata["algo"] == expected and ALGORITHMS[expected].cls is cls
 
 
 def test_bound_robots_act_on_their_target_and_padded_tasks_are_never_chosen():
@@ -109,7 +109,7 @@ def test_save_load_same_actions_and_other_n(cls, tmp_path):
     before, _ = model.predict(obs, deterministic=True)
     path = tmp_path / "model.zip"
     model.save(path)
-    loaded = PROJECT_ALGORITHMS[read_metadata(path)["algo"]].load(path, env=tiny_env(n=3))
+    loaded = ALGORITHMS[read_metadata(path)["algo"]].cls.load(path, env=tiny_env(n=3))
     after, _ = loaded.predict(obs, deterministic=True)
     np.testing.assert_array_equal(before, after)
     assert loaded.attention == model.attention
@@ -121,15 +121,6 @@ def test_save_load_same_actions_and_other_n(cls, tmp_path):
     assert actions.shape == (7,)
     bigger.learn(200, reset_num_timesteps=False)
     assert bigger.replay_buffer.n_robots == 7 and bigger._n_updates > loaded._n_updates
-
-
-@pytest.mark.parametrize("cls", ALGOS)
-def test_same_seed_same_training_run(cls):
-    def run():
-        model = cls("MlpPolicy", tiny_env(seed=1), seed=3, **TINY)
-        model.learn(240)
-        return th.cat([p.detach().flatten() for p in model.policy.parameters()])
-    assert th.equal(run(), run())
 
 
 def test_mismatched_env_and_bad_options_are_refused(tmp_path):

@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 import torch as th
 
-from sb3_swarm.algorithms import PROJECT_ALGORITHMS
+from sb3_swarm.algorithms import ALGORITHMS
 from sb3_swarm.common.metadata import ModelMismatchError, read_metadata
 from sb3_swarm.envs import make_swarm_vec_env
 from sb3_swarm.mappo import LIA_MAPPO, MAPPO, MAPPORolloutBuffer, ValueNormalizer
@@ -28,7 +28,7 @@ def test_learns_a_few_hundred_steps(cls):
     assert np.isfinite(model.logger.name_to_value["train/value_loss"])
     expected = "lia_mappo" if cls is LIA_MAPPO else "mappo"
     assert model.centralized_value == ("lia" if cls is LIA_MAPPO else "global")
-    assert model.swarm_metadata["algo"] == expected and PROJECT_ALGORITHMS[expected] is cls
+    assert model.swarm_metadata["algo"] == expected and ALGORITHMS[expected].cls is cls
 
 
 @pytest.mark.parametrize("cls", ALGOS)
@@ -41,7 +41,7 @@ def test_save_load_same_actions_and_other_n(cls, tmp_path):
     path = tmp_path / "model.zip"
     model.save(path)
     assert read_metadata(path)["algo"] == model.swarm_metadata["algo"]
-    loaded = PROJECT_ALGORITHMS[read_metadata(path)["algo"]].load(path, env=tiny_env(n=3))
+    loaded = ALGORITHMS[read_metadata(path)["algo"]].cls.load(path, env=tiny_env(n=3))
     after, _ = loaded.predict(obs, deterministic=True)
     np.testing.assert_array_equal(before, after)
     assert th.equal(loaded.policy.value_normalizer.std, model.policy.value_normalizer.std)
@@ -172,5 +172,5 @@ def test_yaml_trains_through_the_launcher(algo, tmp_path):
                     "--env-kwargs", "max_cycles:20"])
     assert result.model_path.is_file()
     assert read_metadata(result.model_path)["algo"] == algo
-    loaded = PROJECT_ALGORITHMS[algo].load(result.model_path)
+    loaded = ALGORITHMS[algo].cls.load(result.model_path)
     assert loaded.policy.centralized_value == ("lia" if algo == "lia_mappo" else "global")

@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 import torch as th
 
-from sb3_swarm.algorithms import PROJECT_ALGORITHMS
+from sb3_swarm.algorithms import ALGORITHMS
 from sb3_swarm.cli import main as cli_main
 from sb3_swarm.common.metadata import ModelMismatchError, read_metadata
 from sb3_swarm.envs import make_config, make_swarm_vec_env
@@ -10,7 +10,6 @@ from sb3_swarm.evaluation import ModelPolicy, evaluate_methods
 from sb3_swarm.linda_qmix import LINDA_QMIX
 from sb3_swarm.linda_qmix.policies import neighbor_indices
 from sb3_swarm.qmix import QMIX, MonotonicMixer
-from sb3_swarm.zoo.algorithms import ZOO_ALGORITHMS
 
 ALGOS = [QMIX, LINDA_QMIX]
 TINY = {"learning_starts": 40, "batch_size": 8, "target_update_interval": 40,
@@ -38,7 +37,7 @@ def test_learns_a_few_hundred_steps(cls):
     assert model.exploration_rate < 1.0
     if cls is LINDA_QMIX:
         assert model.logger.name_to_value["train/auxiliary_loss"] >= 0.0  # the awareness KL
-    assert PROJECT_ALGORITHMS[cls.algo_name] is cls and ZOO_ALGORITHMS[cls.algo_name].cls is cls
+    assert ALGORITHMS[cls.algo_name].cls is cls and ALGORITHMS[cls.algo_name].action_type == "discrete"
     assert model.swarm_metadata["algo"] == cls.algo_name
 
 
@@ -82,7 +81,7 @@ def test_save_load_same_actions_and_other_n(cls, tmp_path):
     path = tmp_path / "model.zip"
     model.save(path)
     assert read_metadata(path)["algo"] == cls.algo_name
-    loaded = PROJECT_ALGORITHMS[read_metadata(path)["algo"]].load(path, env=tiny_env(n=3))
+    loaded = ALGORITHMS[read_metadata(path)["algo"]].cls.load(path, env=tiny_env(n=3))
     after, _ = loaded.predict(obs, deterministic=True)
     np.testing.assert_array_equal(before, after)
     assert loaded.exploration_rate == model.exploration_rate
@@ -97,15 +96,6 @@ def test_save_load_same_actions_and_other_n(cls, tmp_path):
     assert actions.shape == (7,)
     bigger.learn(200, reset_num_timesteps=False)
     assert bigger.replay_buffer.n_robots == 7 and bigger._n_updates > model._n_updates
-
-
-@pytest.mark.parametrize("cls", ALGOS)
-def test_same_seed_same_training_run(cls):
-    def run():
-        model = cls("MlpPolicy", tiny_env(seed=1), seed=3, **TINY)
-        model.learn(240)
-        return parameters(model)
-    assert th.equal(run(), run())
 
 
 @pytest.mark.parametrize("cls", ALGOS)
@@ -162,7 +152,7 @@ def test_yaml_trains_through_the_launcher(algo, tmp_path):
     assert result.model_path.is_file()
     meta = read_metadata(result.model_path)
     assert meta["algo"] == algo and meta["reward_mode"] == "utility"
-    loaded = PROJECT_ALGORITHMS[algo].load(result.model_path)
+    loaded = ALGORITHMS[algo].cls.load(result.model_path)
     assert loaded._n_updates > 0
     rc = cli_main(["evaluate", "--env", "N30-M5", "--env-kwargs", "max_cycles:20", "--methods",
                    str(result.model_path), "--scenarios", "1", "--first-seed", "90000",

@@ -14,11 +14,19 @@ import pytest
 import yaml
 
 from sb3_swarm.cli import main as cli_main
+from sb3_swarm.common.checkpoint import (
+    CHECKPOINTS,
+    LATEST,
+    MANIFEST,
+    MODEL,
+    REPLAY_BUFFER,
+    read_checkpoint,
+    write_checkpoint,
+)
 from sb3_swarm.common.metadata import read_metadata
 from sb3_swarm.envs import make_config
 from sb3_swarm.train import train
-from sb3_swarm.zoo import SwarmEvalCallback, read_checkpoint, write_checkpoint
-from sb3_swarm.zoo.checkpoint import CHECKPOINTS, LATEST, MANIFEST, MODEL, REPLAY_BUFFER
+from sb3_swarm.zoo import SwarmEvalCallback
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIGS = ROOT / "zoo_configs"

@@ -1,4 +1,4 @@
-# Ind_DDPG on a flat MLP, the labelled row ddpg_mlp (sb3-swarm train --algo ddpg_mlp): SB3's DDPG
+# Ind_DDPG on a flat MLP, the labelled row ddpg_mlp (sb3-swarm train --algo ddpg): SB3's DDPG
 # exactly as zoo_configs/ddpg.yml was before it took the per-task encoder
 # (sb3_swarm/common/features_extractor.py), so that Table I shows what the encoder changes.
 #

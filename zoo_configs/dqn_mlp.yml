@@ -1,4 +1,4 @@
-# Ind_DQN on a flat MLP, the labelled row dqn_mlp (sb3-swarm train --algo dqn_mlp): SB3's DQN
+# Ind_DQN on a flat MLP, the labelled row dqn_mlp (sb3-swarm train --algo dqn): SB3's DQN
 # exactly as zoo_configs/dqn.yml was before it took the per-task encoder
 # (sb3_swarm/common/features_extractor.py), so that Table I shows what the encoder changes.
 #

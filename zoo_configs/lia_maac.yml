@@ -1,7 +1,7 @@
 # LIA_MAAC: MAAC whose critic attends only to the LIA related set G_i (alpha nearest
 # plus same-task robots) with the eq. 16 weights as a log-prior (sb3_swarm/maac).
 #
-# Units as in SB3 (DESIGN §4): n_timesteps, learning_starts, buffer_size count timesteps =
+# Units as in SB3 (docs/design.md §4): n_timesteps, learning_starts, buffer_size count timesteps =
 # robot transitions (one swarm step of one copy is N of them); batch_size counts sampled
 # swarm steps (each brings N transitions); n_envs is the number of swarm copies.
 #

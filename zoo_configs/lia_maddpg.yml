@@ -1,6 +1,6 @@
 # LIA_MADDPG (paper section 3), rl-zoo style: one entry per swarm env (sb3-swarm train --env ...).
 #
-# Units as in SB3 (DESIGN §4): n_timesteps, learning_starts, buffer_size count timesteps =
+# Units as in SB3 (docs/design.md §4): n_timesteps, learning_starts, buffer_size count timesteps =
 # robot transitions (one swarm step of one copy is N of them); batch_size counts sampled
 # swarm steps (each brings N transitions); n_envs is the number of swarm copies.
 #

@@ -16,7 +16,7 @@
 #   with a 10x smaller actor learning rate; learning_starts of 10 swarm steps (uniform random
 #   scores would fill the replay with choices the policy never makes); best_model.zip by
 #   validation NATU, which includes the imitation policy itself (validated before RL).
-# Units as in SB3 (DESIGN §4): n_timesteps, learning_starts, buffer_size count robot
+# Units as in SB3 (docs/design.md §4): n_timesteps, learning_starts, buffer_size count robot
 # transitions; batch_size counts sampled swarm steps.
 
 N60-M10:

@@ -1,8 +1,8 @@
 # LIA_MADDPG as the paper's sections 3 and 4 describe it, rl-zoo style
-# (sb3-swarm train --algo lia_maddpg_paper --env N30-M5 --conf zoo_configs/lia_maddpg_paper.yml).
+# (sb3-swarm train --algo lia_maddpg --env N30-M5 --conf zoo_configs/lia_maddpg_paper.yml).
 # The project's tuned entry is zoo_configs/lia_maddpg.yml; this one is for reproducing the paper.
 #
-# Units as in SB3 (DESIGN §4): n_timesteps, learning_starts, buffer_size count timesteps =
+# Units as in SB3 (docs/design.md §4): n_timesteps, learning_starts, buffer_size count timesteps =
 # robot transitions (one swarm step of one copy is N of them); batch_size counts sampled
 # swarm steps (each brings N transitions); n_envs is the number of swarm copies.
 #
@@ -17,11 +17,11 @@
 #   fully connected network on o_i (actor_arch mlp);
 # - Adam 1e-3 (critic) and 2e-3 (actor), soft update eta = 0.01, batch of 64 (here 64 swarm
 #   steps: with one gradient step per env step this is the paper's N updates of 64 samples,
-#   DESIGN §4), a replay buffer of 5000 joint samples (5000 swarm steps: 150000 timesteps at
+#   docs/design.md §4), a replay buffer of 5000 joint samples (5000 swarm steps: 150000 timesteps at
 #   N30-M5, 300000 at N60-M10), prioritised replay (Schaul et al.'s alpha 0.6, beta 0.4; the
 #   paper gives no exponents);
 # - reward_mode paper with phi1 = 10, phi2 = 0.001, phi3 = 1 (the defaults; eq. 8 clipped at 0
-#   as DESIGN §2 decides).
+#   as docs/design.md §2 decides).
 # The paper gives no discount factor: gamma 0.95 is MADDPG's (Lowe et al. 2017). Not the
 # paper's either (it is silent): the exploration noise (Gaussian, std 0.1, no uniform draws),
 # 100 swarm steps of uniform scores before learning, gradient clipping at 10 and no logit

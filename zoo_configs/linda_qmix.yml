@@ -3,7 +3,7 @@
 # (sb3-swarm train --algo linda_qmix --env ...). Every QMIX value is qmix.yml's, so that the
 # two differ only by the awareness.
 #
-# Units as in SB3 (DESIGN §4): n_timesteps, learning_starts, buffer_size and
+# Units as in SB3 (docs/design.md §4): n_timesteps, learning_starts, buffer_size and
 # target_update_interval count timesteps = robot transitions (one swarm step of one copy is
 # N of them); batch_size counts sampled swarm steps (each brings N transitions); n_envs is
 # the number of swarm copies.

@@ -1,7 +1,7 @@
 # MAAC (Iqbal & Sha 2019): a shared soft discrete actor and a shared 4-head attention
 # critic over all other robots of the swarm (sb3_swarm/maac; the paper's Table I / II baseline).
 #
-# Units as in SB3 (DESIGN §4): n_timesteps, learning_starts, buffer_size count timesteps =
+# Units as in SB3 (docs/design.md §4): n_timesteps, learning_starts, buffer_size count timesteps =
 # robot transitions (one swarm step of one copy is N of them); batch_size counts sampled
 # swarm steps (each brings N transitions); n_envs is the number of swarm copies.
 #

@@ -1,7 +1,7 @@
 # MADDPG baseline: LIA_MADDPG with critic_input: joint (the critic sees every robot's
 # observation and action, concatenated: only for a fixed N, cost grows with N^2).
 #
-# Units as in SB3 (DESIGN §4): n_timesteps, learning_starts, buffer_size count timesteps =
+# Units as in SB3 (docs/design.md §4): n_timesteps, learning_starts, buffer_size count timesteps =
 # robot transitions (one swarm step of one copy is N of them); batch_size counts sampled
 # swarm steps (each brings N transitions); n_envs is the number of swarm copies.
 #

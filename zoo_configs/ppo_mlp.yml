@@ -1,4 +1,4 @@
-# IPPO on a flat MLP, the labelled row ppo_mlp (sb3-swarm train --algo ppo_mlp): SB3's PPO
+# IPPO on a flat MLP, the labelled row ppo_mlp (sb3-swarm train --algo ppo): SB3's PPO
 # exactly as zoo_configs/ppo.yml was before it took the per-task encoder
 # (sb3_swarm/common/features_extractor.py), so that Table I shows what the encoder changes.
 #

@@ -1,7 +1,7 @@
 # QMIX (Rashid et al. 2018), a baseline of the paper's Table I, rl-zoo style: one entry per
 # swarm env (sb3-swarm train --algo qmix --env ...).
 #
-# Units as in SB3 (DESIGN §4): n_timesteps, learning_starts, buffer_size and
+# Units as in SB3 (docs/design.md §4): n_timesteps, learning_starts, buffer_size and
 # target_update_interval count timesteps = robot transitions (one swarm step of one copy is
 # N of them); batch_size counts sampled swarm steps (each brings N transitions); n_envs is
 # the number of swarm copies.

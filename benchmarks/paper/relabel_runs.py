@@ -16,11 +16,10 @@ import argparse
 import csv
 import io
 import json
-import os
 from pathlib import Path
 
-from sb3_swarm.evaluation.report import atomic_write_text
-from sb3_swarm.sweep.runner import DONE
+from sb3_swarm.common.files import atomic_write_text, move_into_place
+from sb3_swarm.common.runs import DONE
 
 
 def _relabel_csv(path: Path, names: dict[str, str]) -> None:
@@ -43,7 +42,7 @@ def relabel(runs_dir: Path, old: str, new: str) -> list[Path]:
         raise SystemExit(f"{target} exists already")
     if not source.is_dir():
         raise SystemExit(f"no runs of {old} in {runs_dir}")
-    os.replace(source, target)
+    move_into_place(source, target)
     names = {old: new, f"{old}+pi": f"{new}+pi"}
     folders = sorted(target.glob("*/seed*"))
     for folder in folders:

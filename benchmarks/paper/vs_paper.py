@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 from scipy.stats import spearmanr
 
-from sb3_swarm.evaluation.report import atomic_write_text
+from sb3_swarm.common.files import atomic_write_text
 from sb3_swarm.report.collect import RunsDir, load_runs
 from sb3_swarm.report.tables import LIA_PAIRS, pairwise_dr
 

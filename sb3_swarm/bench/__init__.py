@@ -1,1 +1,1 @@
-"""Speed benchmarks (DESIGN §8): each prints its figures and the ratio to its peer."""
+"""Speed benchmarks (docs/design.md §8): each prints its figures and the ratio to its peer."""

@@ -1,4 +1,4 @@
-"""Env speed (DESIGN §8): robot-steps per second at N = 30 / 300 / 1000, at three levels.
+"""Env speed (docs/design.md §8): robot-steps per second at N = 30 / 300 / 1000, at three levels.
 
 Run ``python benchmarks/bench_env.py`` (or ``python -m sb3_swarm.bench.env_speed``). Each level
 is measured against its own reference in the same run and printed as a ratio:

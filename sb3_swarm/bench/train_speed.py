@@ -9,7 +9,7 @@ import torch as th
 
 from sb3_swarm.envs import make_swarm_vec_env
 from sb3_swarm.lia_maddpg import LIA_MADDPG
-from sb3_swarm.maac import MAAC
+from sb3_swarm.maac import LIA_MAAC, MAAC
 
 
 def warmed_up_model(cls: type, n_robots: int, n_tasks: int, batch_size: int, action_type: str,
@@ -72,9 +72,9 @@ def run_train_benchmark(sizes=(30, 90, 300), critic_inputs=("lia", "global_mean"
 def measure_qmix_update(n_robots: int, algo: str, n_tasks: int = 10, batch_size: int = 32,
                         repeats: int = 5) -> dict:
     """Median seconds per gradient step of QMIX or LINDA_QMIX (``algo``) at ``n_robots``."""
-    from sb3_swarm.algorithms import PROJECT_ALGORITHMS
+    from sb3_swarm.algorithms import ALGORITHMS
 
-    model = warmed_up_model(PROJECT_ALGORITHMS[algo], n_robots, n_tasks, batch_size, "discrete")
+    model = warmed_up_model(ALGORITHMS[algo].cls, n_robots, n_tasks, batch_size, "discrete")
     return {"algo": algo, "n_robots": n_robots, "grad_step_s": median_grad_step(model, batch_size, repeats)}
 
 
@@ -101,9 +101,9 @@ def run_maac_benchmark(sizes=(30, 90, 300), n_tasks: int = 10, batch_size: int =
     critic and actor, after a warm-up of uniform random tasks; growth from the smallest N."""
     th.set_num_threads(1)
     rows = []
-    for attention in ("lia", "dense"):
+    for cls in (LIA_MAAC, MAAC):
         for n in sizes:
-            model = warmed_up_model(MAAC, n, n_tasks, batch_size, "discrete", attention=attention)
+            model = warmed_up_model(cls, n, n_tasks, batch_size, "discrete")
             rows.append({"algo": model.algo_name, "n_robots": n,
                          "grad_step_s": median_grad_step(model, batch_size, repeats)})
     for row in rows:

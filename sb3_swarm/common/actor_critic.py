@@ -11,7 +11,7 @@ from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.type_aliases import Schedule
 from torch import nn
 
-from sb3_swarm.common.observation import ObservationView
+from sb3_swarm.common.observation import DEFAULT_BIND_DISTANCE, ObservationView
 
 
 class TargetActorCriticPolicy(BasePolicy):
@@ -27,7 +27,8 @@ class TargetActorCriticPolicy(BasePolicy):
                  n_hidden: int, actor_hidden: int | None, normalization: str, lia_alpha: int,
                  lia_beta: float, min_distance: float,
                  optimizer_class: type[th.optim.Optimizer] = th.optim.Adam,
-                 optimizer_kwargs: dict[str, Any] | None = None, squash_output: bool = False) -> None:
+                 optimizer_kwargs: dict[str, Any] | None = None, squash_output: bool = False,
+                 bind_distance: float = DEFAULT_BIND_DISTANCE) -> None:
         super().__init__(observation_space, action_space, optimizer_class=optimizer_class,
                          optimizer_kwargs=optimizer_kwargs, squash_output=squash_output)
         self.max_tasks, self.obs_alpha = max_tasks, obs_alpha
@@ -35,7 +36,8 @@ class TargetActorCriticPolicy(BasePolicy):
         self.hidden, self.n_hidden, self.normalization = hidden, n_hidden, normalization
         self.actor_hidden = actor_hidden
         self.lia_alpha, self.lia_beta, self.min_distance = lia_alpha, lia_beta, min_distance
-        self.view = ObservationView(max_tasks, obs_alpha, observation_space.shape[0])
+        self.bind_distance = bind_distance
+        self.view = ObservationView(max_tasks, obs_alpha, observation_space.shape[0], bind_distance)
 
     @abstractmethod
     def _make_actor(self, obs_dim: int) -> nn.Module:
@@ -66,6 +68,7 @@ class TargetActorCriticPolicy(BasePolicy):
                     n_hidden=self.n_hidden, actor_hidden=self.actor_hidden,
                     normalization=self.normalization, lia_alpha=self.lia_alpha,
                     lia_beta=self.lia_beta, min_distance=self.min_distance,
+                    bind_distance=self.bind_distance,
                     lr_schedule=self._dummy_schedule, optimizer_class=self.optimizer_class,
                     optimizer_kwargs=self.optimizer_kwargs)
         return data

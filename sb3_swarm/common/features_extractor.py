@@ -23,7 +23,7 @@ import torch as th
 from gymnasium import spaces
 from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 
-from sb3_swarm.common.observation import ObservationView
+from sb3_swarm.common.observation import DEFAULT_BIND_DISTANCE, ObservationView
 from sb3_swarm.common.torch_layers import ResidualMLP
 
 OUTPUTS = ("scores", "embeddings")
@@ -67,6 +67,9 @@ class PerTaskExtractor(BaseFeaturesExtractor):
         Features per slot with ``output="embeddings"``.
     normalization
         ``"layer"`` or ``"batch"`` (:class:`ResidualMLP`).
+    bind_distance
+        The world's binding distance in observation units (``d_bind / field_size``); the
+        launcher sets it (and ``alpha``, ``max_tasks``) from the env's config.
     """
 
     def __init__(
@@ -79,12 +82,13 @@ class PerTaskExtractor(BaseFeaturesExtractor):
         n_hidden: int = 2,
         embedding_dim: int = 16,
         normalization: str = "layer",
+        bind_distance: float = DEFAULT_BIND_DISTANCE,
     ) -> None:
         if output not in OUTPUTS:
             raise ValueError(f"output={output!r}: must be one of {OUTPUTS}")
         obs_dim = int(observation_space.shape[0])
         max_tasks = infer_max_tasks(obs_dim, alpha) if max_tasks is None else max_tasks
-        view = ObservationView(max_tasks, alpha, obs_dim)
+        view = ObservationView(max_tasks, alpha, obs_dim, bind_distance)
         width = 1 if output == "scores" else embedding_dim
         super().__init__(observation_space, features_dim=max_tasks * width)
         self.view, self.output = view, output

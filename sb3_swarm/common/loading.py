@@ -7,11 +7,16 @@ from typing import Any
 import torch as th
 
 from sb3_swarm.common.metadata import check_compatible, check_model_file, make_metadata
+from sb3_swarm.common.observation import DEFAULT_BIND_DISTANCE, bind_distance_of
 from sb3_swarm.envs.config import SwarmConfig
 
 
 class SwarmLoadMixin:
     """Put before the SB3 base class; subclasses give ``_swarm_config_of(env)``."""
+
+    #: The binding distance the networks' features use (observation units): the env's, set when
+    #: an env is bound; a model loaded without env keeps its saved one (old zips: the default).
+    bind_distance: float = DEFAULT_BIND_DISTANCE
 
     @classmethod
     def _swarm_config_of(cls, env) -> SwarmConfig:
@@ -26,6 +31,7 @@ class SwarmLoadMixin:
                 raise ValueError(f"{type(self).__name__} needs a swarm env to build its model")
             return None
         config = self._swarm_config_of(self.env)
+        self.bind_distance = bind_distance_of(config)  # the env's, for the networks' features
         if saved is not None:
             check_compatible(saved, config)
         else:

@@ -1,4 +1,4 @@
-"""The swarm metadata every model zip of this project carries (DESIGN §4)."""
+"""The swarm metadata every model zip of this project carries (docs/design.md §4)."""
 
 from __future__ import annotations
 
@@ -7,13 +7,14 @@ import zipfile
 from pathlib import Path
 from typing import Any
 
+from sb3_swarm.common.errors import SwarmError
 from sb3_swarm.envs.config import OBSERVATION_FIELDS, SwarmConfig
-from sb3_swarm.envs.world import LAYOUT_TASK_FEATURES, observation_size
+from sb3_swarm.envs.layout import LAYOUT_TASK_FEATURES, observation_size
 
 METADATA_KEY = "swarm_metadata"
 
 
-class ModelMismatchError(ValueError):
+class ModelMismatchError(SwarmError, ValueError):
     """A model does not fit the env it is given; the message says what differs."""
 
 

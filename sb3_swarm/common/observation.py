@@ -4,19 +4,30 @@ from __future__ import annotations
 
 import torch as th
 
+from sb3_swarm.envs.config import SwarmConfig
+
 TASK_DISTANCE = 6  # index of the distance / L feature inside a task block (every layout)
 PER_TASK_EXTRA = 3  # is-my-target, neighbour share, closer competitors
 #: Features of one (task, neighbour) pair in :meth:`ObservationView.neighbor_task`.
 NEIGHBOR_TASK_FEATURES = 8
+#: The binding distance in observation units (``d_bind / field_size``) of the default world.
+DEFAULT_BIND_DISTANCE = 0.03
+
+
+def bind_distance_of(config: SwarmConfig) -> float:
+    """The binding distance in observation units: positions are divided by ``field_size``."""
+    return config.d_bind / config.field_size
 
 
 class ObservationView:
     """Named views of swarm observations (..., obs_dim), for ``max_tasks`` and ``alpha``.
 
-    The layout (v1: 10 task features, v2: 11) is read off ``obs_dim``.
+    The layout (v1: 10 task features, v2: 11) is read off ``obs_dim``; ``bind_distance`` is
+    the world's in observation units (:func:`bind_distance_of`).
     """
 
-    def __init__(self, max_tasks: int, alpha: int, obs_dim: int, bind_distance: float = 0.03) -> None:
+    def __init__(self, max_tasks: int, alpha: int, obs_dim: int,
+                 bind_distance: float = DEFAULT_BIND_DISTANCE) -> None:
         self.max_tasks, self.alpha = max_tasks, alpha
         self.bind_distance = bind_distance
         task_part = obs_dim - 6 - max_tasks - alpha * (max_tasks + 6)

@@ -1,4 +1,4 @@
-"""The validated configuration of a swarm world (DESIGN §2) and its presets."""
+"""The validated configuration of a swarm world (docs/design.md §2) and its presets."""
 
 from __future__ import annotations
 
@@ -7,6 +7,8 @@ import math
 import re
 from dataclasses import dataclass, field
 from typing import Any
+
+from sb3_swarm.common.errors import SwarmError
 
 MOTIONS = ("random", "horizontal", "vertical", "circular")
 REWARD_MODES = ("paper", "utility")
@@ -26,7 +28,7 @@ PRESETS: dict[str, tuple[int, int]] = {
 _PRESET_PATTERN = re.compile(r"^N(\d+)-M(\d+)$")
 
 
-class ConfigError(ValueError):
+class ConfigError(SwarmError, ValueError):
     """A configuration value is invalid; the message names the field."""
 
 
@@ -63,7 +65,7 @@ class SwarmConfig:
     phi1, phi2, phi3
         Reward constants of eq. 7-9.
     reward_mode
-        ``paper`` (eq. 7-9 with the congestion term clipped) or ``utility`` (DESIGN §2).
+        ``paper`` (eq. 7-9 with the congestion term clipped) or ``utility`` (docs/design.md §2).
     clip_congestion
         ``False`` restores the paper's unclipped eq. 8.
     action_type

@@ -1,4 +1,4 @@
-"""The PyBullet backend of the swarm world (the paper's physics-engine experiment, DESIGN §1-2).
+"""The PyBullet backend of the swarm world (the paper's physics-engine experiment, docs/design.md §1-2).
 
 :class:`PyBulletSwarmWorld` is a :class:`SwarmWorld` whose robots are moved by PyBullet:
 dynamic spheres without gravity or damping, driven each physics substep by a velocity
@@ -90,7 +90,7 @@ class PyBulletSwarmWorld(SwarmWorld):
     -----
     One physics client per world; every call passes ``physicsClientId``. Bodies are made
     at the first :meth:`reset` and reused by later ones. Free robots aim at their target's
-    position at the end of the decision step (DESIGN §2 step 3), while the task cubes move
+    position at the end of the decision step (docs/design.md §2 step 3), while the task cubes move
     along their path, interpolated linearly over the substeps. Bound robots are moved
     kinematically with their task. ``robot_path`` sums the distances the robots moved in
     PyBullet while free; after the substeps the free robots' positions are read back

@@ -1,4 +1,4 @@
-"""The PettingZoo ParallelEnv over :class:`SwarmWorld` (DESIGN §3)."""
+"""The PettingZoo ParallelEnv over :class:`SwarmWorld` (docs/design.md §3)."""
 
 from __future__ import annotations
 
@@ -12,12 +12,9 @@ from pettingzoo.utils import parallel_to_aec, wrappers
 
 from sb3_swarm.envs.backends import check_backend, make_world
 from sb3_swarm.envs.config import SwarmConfig, make_config
+from sb3_swarm.envs.layout import OBS_BOUND, observation_layout
 from sb3_swarm.envs.render import render_frame
-from sb3_swarm.envs.world import (
-    OBS_BOUND,
-    WorldSnapshot,
-    observation_layout,
-)
+from sb3_swarm.envs.world import WorldSnapshot
 
 INFO_LEVELS = ("full", "lean")
 
@@ -34,7 +31,7 @@ class SwarmTaskAllocationEnv(ParallelEnv, EzPickle):
     render_mode
         ``"rgb_array"`` or ``None``.
     info_level
-        ``"full"``: every per-robot info of DESIGN §7; ``"lean"``: only the episode summary.
+        ``"full"``: every per-robot info of docs/design.md §7; ``"lean"``: only the episode summary.
     backend
         ``"numpy"`` (the vectorized world) or ``"pybullet"`` (robots moved by PyBullet,
         :class:`~sb3_swarm.envs.pybullet_world.PyBulletSwarmWorld`; needs the ``sim`` extra).
@@ -183,13 +180,9 @@ class SwarmTaskAllocationEnv(ParallelEnv, EzPickle):
                     "paid": bool(world.paid[i]), **summary}
         return infos
 
-    def truncated_by_time(self) -> bool:
-        """Whether the episode that just ended hit ``max_cycles`` with robots still free."""
-        return self.world.truncated
-
     # ------------------------------------------------------------------ views
     def snapshot(self) -> WorldSnapshot:
-        """A read-only copy of the world (DESIGN §7)."""
+        """A read-only copy of the world (docs/design.md §7)."""
         return self.world.snapshot()
 
     def state(self) -> np.ndarray:

@@ -1,4 +1,4 @@
-"""SuperSuit's parameter-sharing vectorization of the swarm, as one SB3 VecEnv (DESIGN §3)."""
+"""SuperSuit's parameter-sharing vectorization of the swarm, as one SB3 VecEnv (docs/design.md §3)."""
 
 from __future__ import annotations
 
@@ -10,9 +10,7 @@ import supersuit as ss
 from stable_baselines3.common.vec_env import VecEnv, VecMonitor
 
 from sb3_swarm.envs.config import SwarmConfig, make_config
-from sb3_swarm.envs.swarm_env import SwarmTaskAllocationEnv
-
-INFOS = {"lean": "lean", "full": "full"}
+from sb3_swarm.envs.swarm_env import INFO_LEVELS, SwarmTaskAllocationEnv
 
 
 def copy_seeds(seed: int, n_swarms: int) -> list[int]:
@@ -30,7 +28,7 @@ class SwarmVecEnv(VecEnv):
     """
 
     def __init__(self, config: SwarmConfig, n_swarms: int = 1, infos: str = "lean") -> None:
-        if infos not in INFOS:
+        if infos not in INFO_LEVELS:
             raise ValueError(f"infos={infos!r}: must be 'lean' or 'full'")
         if not isinstance(n_swarms, int) or n_swarms < 1:
             raise ValueError(f"n_swarms={n_swarms!r}: must be an integer >= 1")

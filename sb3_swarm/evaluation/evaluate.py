@@ -1,4 +1,4 @@
-"""The paper's evaluation (DESIGN §6): NATU, NATC, DR over held-out scenarios."""
+"""The paper's evaluation (docs/design.md §6): NATU, NATC, DR over held-out scenarios."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Method names of ``evaluate`` (DESIGN §7) resolved to :class:`SwarmPolicy` objects."""
+"""Method names of ``evaluate`` (docs/design.md §7) resolved to :class:`SwarmPolicy` objects."""
 
 from __future__ import annotations
 
@@ -21,20 +21,6 @@ from sb3_swarm.envs.world import SwarmWorld
 from sb3_swarm.heuristics import HEURISTICS, PolicyImprovement, is_heuristic, make_heuristic
 
 PI_SUFFIX = "+pi"
-
-
-def algorithm_classes() -> dict[str, Any]:
-    """Algorithm name -> class, for loading zips (project algorithms and SB3's)."""
-    from sb3_contrib import QRDQN, TQC, MaskablePPO
-    from stable_baselines3 import A2C, DDPG, DQN, PPO, SAC, TD3
-
-    classes: dict[str, Any] = {"a2c": A2C, "ddpg": DDPG, "dqn": DQN, "ppo": PPO, "sac": SAC,
-                               "td3": TD3, "qrdqn": QRDQN, "tqc": TQC, "maskable_ppo": MaskablePPO,
-                               "ppo_mask": MaskablePPO}
-    from sb3_swarm.algorithms import PROJECT_ALGORITHMS
-
-    classes.update(PROJECT_ALGORITHMS)
-    return classes
 
 
 class ModelPolicy:
@@ -79,7 +65,9 @@ def load_model_policy(spec: str, config: SwarmConfig) -> tuple[ModelPolicy, Swar
     Returns the policy and the config it runs under (the evaluated scale with the
     model's observation fields).
     """
-    classes = algorithm_classes()
+    from sb3_swarm.algorithms import loadable_classes
+
+    classes = loadable_classes()
     algo, _, path = spec.rpartition(":") if ":" in spec else ("", "", spec)
     if algo and algo.lower() not in classes:
         raise ValueError(f"unknown algorithm {algo!r} in {spec!r}; known: {sorted(classes)}")

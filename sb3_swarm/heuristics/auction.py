@@ -1,4 +1,4 @@
-"""The decentralized rungs of the ladder: ``local_auction`` and ``cbaa`` (DESIGN §5).
+"""The decentralized rungs of the ladder: ``local_auction`` and ``cbaa`` (docs/design.md §5).
 
 Both act on the world's arrays but read only what a robot may know: its own state, every
 task's state and remaining room, its ``alpha`` nearest robots (their positions and previous

@@ -1,4 +1,4 @@
-"""The clairvoyant utility bound U* of a scenario (DESIGN §5)."""
+"""The clairvoyant utility bound U* of a scenario (docs/design.md §5)."""
 
 from __future__ import annotations
 

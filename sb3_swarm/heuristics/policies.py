@@ -1,4 +1,4 @@
-"""Heuristic swarm policies on the world's arrays (DESIGN §5) and the policy interface."""
+"""Heuristic swarm policies on the world's arrays (docs/design.md §5) and the policy interface."""
 
 from __future__ import annotations
 

@@ -1,6 +1,6 @@
 """Heuristic names -> policies, with ``name:option=value`` options (e.g. ``cbaa:rounds=3``).
 
-``LADDER`` is the yardstick every table shows, weakest to strongest (DESIGN §5).
+``LADDER`` is the yardstick every table shows, weakest to strongest (docs/design.md §5).
 """
 
 from __future__ import annotations

@@ -58,9 +58,6 @@ class LIA_MADDPG(SwarmLoadMixin, JointReplayMixin, OffPolicyAlgorithm):
     :param lia_alpha: nearest neighbours in the related set G_i
     :param lia_beta: exponent of eq. 16 (< 0: closer robots weigh more)
     :param exploration_sigma: std of the Gaussian noise added to the actor's scores each step
-    :param episode_noise_sigma: std of a per-robot noise on the scores drawn at each episode
-        start and held for the episode, so exploring robots follow one perturbed target
-        consistently instead of dithering
     :param exploration_epsilon: chance that a robot takes uniform random scores instead
     :param actor_update: ``"gumbel"`` (the paper's discrete MADDPG: the critic's Q of a
         straight-through Gumbel-softmax action) or ``"expected"`` (the expected Q over a
@@ -68,7 +65,6 @@ class LIA_MADDPG(SwarmLoadMixin, JointReplayMixin, OffPolicyAlgorithm):
     :param gumbel_temperature: temperature of the Gumbel-softmax / softmax of the actor update
     :param entropy_coefficient: entropy bonus of the ``"expected"`` actor update
     :param logit_regularization: weight of the squared-logit penalty of the actor loss
-    :param policy_delay: actor and target updates every ``policy_delay`` critic updates
     :param actor_learning_starts: timesteps before the actor is updated; until then only the
         critic learns (for fine-tuning an actor pre-trained by imitation, which updates through
         an untrained critic would undo)
@@ -86,6 +82,7 @@ class LIA_MADDPG(SwarmLoadMixin, JointReplayMixin, OffPolicyAlgorithm):
     """
 
     policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {"MlpPolicy": LIAPolicy}
+    algo_name: ClassVar[str] = "lia_maddpg"  # the name its zips carry (sb3_swarm.algorithms)
     policy: LIAPolicy
     actor: SwarmActor
     actor_target: SwarmActor
@@ -93,26 +90,45 @@ class LIA_MADDPG(SwarmLoadMixin, JointReplayMixin, OffPolicyAlgorithm):
     critic_target: LIACritic
     replay_buffer: JointReplayBuffer
 
-    def __init__(self, policy: str | type[LIAPolicy], env: GymEnv | str,
-                 learning_rate: float | Schedule = 1e-3, actor_learning_rate: float = 2e-3,
-                 buffer_size: int = 1_000_000, learning_starts: int = 10_000,
-                 batch_size: int = 64, tau: float = 0.01, gamma: float = 0.95,
-                 train_freq: int | tuple[int, str] = 1, gradient_steps: int = 1,
-                 n_steps: int = 1, bootstrap: str = "policy", critic_input: str = "lia",
-                 critic_task_features: bool = True,
-                 critic_competition: bool | None = None,
-                 lia_alpha: int = 10, lia_beta: float = -1.0,
-                 exploration_sigma: float = 0.1, episode_noise_sigma: float = 0.0,
-                 exploration_epsilon: float = 0.02,
-                 actor_update: str = "gumbel", gumbel_temperature: float = 1.0,
-                 entropy_coefficient: float = 0.01, logit_regularization: float = 1e-3,
-                 policy_delay: int = 1, actor_learning_starts: int = 0,
-                 max_grad_norm: float = 10.0,
-                 prioritized_replay: bool = False, priority_alpha: float = 0.6,
-                 priority_beta: float = 0.4, stats_window_size: int = 100,
-                 tensorboard_log: str | None = None, policy_kwargs: dict[str, Any] | None = None,
-                 verbose: int = 0, seed: int | None = None, device: th.device | str = "auto",
-                 _init_setup_model: bool = True) -> None:
+    def __init__(
+        self,
+        policy: str | type[LIAPolicy],
+        env: GymEnv | str,
+        learning_rate: float | Schedule = 1e-3,
+        actor_learning_rate: float = 2e-3,
+        buffer_size: int = 1_000_000,
+        learning_starts: int = 10_000,
+        batch_size: int = 64,
+        tau: float = 0.01,
+        gamma: float = 0.95,
+        train_freq: int | tuple[int, str] = 1,
+        gradient_steps: int = 1,
+        n_steps: int = 1,
+        bootstrap: str = "policy",
+        critic_input: str = "lia",
+        critic_task_features: bool = True,
+        critic_competition: bool | None = None,
+        lia_alpha: int = 10,
+        lia_beta: float = -1.0,
+        exploration_sigma: float = 0.1,
+        exploration_epsilon: float = 0.02,
+        actor_update: str = "gumbel",
+        gumbel_temperature: float = 1.0,
+        entropy_coefficient: float = 0.01,
+        logit_regularization: float = 1e-3,
+        actor_learning_starts: int = 0,
+        max_grad_norm: float = 10.0,
+        prioritized_replay: bool = False,
+        priority_alpha: float = 0.6,
+        priority_beta: float = 0.4,
+        stats_window_size: int = 100,
+        tensorboard_log: str | None = None,
+        policy_kwargs: dict[str, Any] | None = None,
+        verbose: int = 0,
+        seed: int | None = None,
+        device: th.device | str = "auto",
+        _init_setup_model: bool = True,
+    ) -> None:
         if critic_input not in CRITIC_INPUTS:
             raise ValueError(f"critic_input={critic_input!r}: must be one of {CRITIC_INPUTS}")
         if critic_competition and critic_input == "none":
@@ -135,14 +151,13 @@ class LIA_MADDPG(SwarmLoadMixin, JointReplayMixin, OffPolicyAlgorithm):
         self.critic_task_features, self.critic_competition = critic_task_features, critic_competition
         self.lia_alpha, self.lia_beta = lia_alpha, lia_beta
         self.exploration_sigma, self.exploration_epsilon = exploration_sigma, exploration_epsilon
-        self.episode_noise_sigma = episode_noise_sigma
         if actor_update not in ("gumbel", "expected"):
             raise ValueError(f"actor_update={actor_update!r}: must be 'gumbel' or 'expected'")
         self.actor_update = actor_update
         self.gumbel_temperature = gumbel_temperature
         self.entropy_coefficient = entropy_coefficient
         self.logit_regularization = logit_regularization
-        self.policy_delay, self.max_grad_norm = policy_delay, max_grad_norm
+        self.max_grad_norm = max_grad_norm
         if isinstance(actor_learning_starts, bool) or not isinstance(actor_learning_starts, int) \
                 or actor_learning_starts < 0:
             raise ValueError(f"actor_learning_starts={actor_learning_starts!r}: must be an integer >= 0")
@@ -154,14 +169,14 @@ class LIA_MADDPG(SwarmLoadMixin, JointReplayMixin, OffPolicyAlgorithm):
 
     # ------------------------------------------------------------------ setup
     def _setup_model(self) -> None:
-        config = self._bind_swarm_metadata("lia_maddpg")
+        config = self._bind_swarm_metadata(self.algo_name)
         trained = self.swarm_metadata["trained_n_robots"]
         if config is not None and self.critic_input == "joint" and trained != config.n_robots:
             raise ModelMismatchError(f"a joint-critic (MADDPG) model is built for n_robots="
                                      f"{trained}; the env has {config.n_robots}")
         max_tasks, obs_alpha = self.swarm_metadata["max_tasks"], self.swarm_metadata["alpha"]
         self.policy_kwargs = {**self.policy_kwargs, "max_tasks": max_tasks,
-                              "obs_alpha": obs_alpha,
+                              "obs_alpha": obs_alpha, "bind_distance": self.bind_distance,
                               "actor_learning_rate": self.actor_learning_rate,
                               "critic_input": self.critic_input, "lia_alpha": self.lia_alpha,
                               "lia_beta": self.lia_beta,
@@ -179,7 +194,6 @@ class LIA_MADDPG(SwarmLoadMixin, JointReplayMixin, OffPolicyAlgorithm):
             warnings.filterwarnings("ignore", message=".*n_steps.*is ignored")
             super()._setup_model()
         self._create_aliases()
-        self._episode_noise = None
 
     def _create_aliases(self) -> None:
         self.actor = self.policy.actor
@@ -202,14 +216,7 @@ class LIA_MADDPG(SwarmLoadMixin, JointReplayMixin, OffPolicyAlgorithm):
         if self.num_timesteps < learning_starts:
             return uniform, uniform
         scores, _ = self.predict(self._last_obs, deterministic=True)
-        if self._episode_noise is None or self._episode_noise.shape != shape:
-            self._episode_noise = self.episode_noise_sigma * np.random.randn(*shape)
-        starts = np.asarray(self._last_episode_starts, dtype=bool)
-        if starts.any():
-            self._episode_noise[starts] = self.episode_noise_sigma * np.random.randn(
-                int(starts.sum()), shape[1])
-        noise = self._episode_noise + self.exploration_sigma * np.random.randn(*shape)
-        noisy = np.clip(scores + noise, -1.0, 1.0)
+        noisy = np.clip(scores + self.exploration_sigma * np.random.randn(*shape), -1.0, 1.0)
         explore = np.random.random(n_envs) < self.exploration_epsilon
         actions = np.where(explore[:, None], uniform, noisy).astype(np.float32)
         return actions, actions
@@ -308,11 +315,10 @@ class LIA_MADDPG(SwarmLoadMixin, JointReplayMixin, OffPolicyAlgorithm):
                 step_td = (td.abs() * free).sum(1) / free.sum(1).clamp_min(1.0)
                 self.replay_buffer.update_priorities(data.indices, step_td.detach().cpu().numpy())
 
-            if self._n_updates % self.policy_delay == 0:
-                if self.num_timesteps >= self.actor_learning_starts:
-                    actor_losses.append(self._actor_step(obs, actions, actions_onehot, distances, free))
-                polyak_update(self.critic.parameters(), self.critic_target.parameters(), self.tau)
-                polyak_update(self.actor.parameters(), self.actor_target.parameters(), self.tau)
+            if self.num_timesteps >= self.actor_learning_starts:
+                actor_losses.append(self._actor_step(obs, actions, actions_onehot, distances, free))
+            polyak_update(self.critic.parameters(), self.critic_target.parameters(), self.tau)
+            polyak_update(self.actor.parameters(), self.actor_target.parameters(), self.tau)
 
         self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
         self.logger.record("train/critic_loss", float(np.mean(critic_losses)))
@@ -330,7 +336,7 @@ class LIA_MADDPG(SwarmLoadMixin, JointReplayMixin, OffPolicyAlgorithm):
     # ------------------------------------------------------------------ save / load
     def _excluded_save_params(self) -> list[str]:
         return [*super()._excluded_save_params(), "actor", "critic", "actor_target",
-                "critic_target", "view", "_episode_noise"]
+                "critic_target", "view"]
 
     def _get_torch_save_params(self) -> tuple[list[str], list[str]]:
         return ["policy", "actor.optimizer", "critic.optimizer"], []

@@ -1,4 +1,4 @@
-"""Actor, LIA critic and policy of LIA_MADDPG (paper section 3, DESIGN §4)."""
+"""Actor, LIA critic and policy of LIA_MADDPG (paper section 3, docs/design.md §4)."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ from stable_baselines3.common.type_aliases import Schedule
 from torch import nn
 
 from sb3_swarm.common.actor_critic import TargetActorCriticPolicy
-from sb3_swarm.common.observation import ObservationView
+from sb3_swarm.common.observation import DEFAULT_BIND_DISTANCE, ObservationView
 from sb3_swarm.common.torch_layers import ResidualMLP, SwarmActor
 from sb3_swarm.lia import aggregate, lia_weights, mean_weights, pairwise_distances, related_set
 
@@ -201,10 +201,12 @@ class LIAPolicy(TargetActorCriticPolicy):
                  optimizer_class: type[th.optim.Optimizer] = th.optim.Adam,
                  optimizer_kwargs: dict[str, Any] | None = None,
                  critic_task_features: bool = True,
-                 critic_competition: bool | None = None) -> None:
+                 critic_competition: bool | None = None,
+                 bind_distance: float = DEFAULT_BIND_DISTANCE) -> None:
         super().__init__(observation_space, action_space, max_tasks, obs_alpha, actor_learning_rate,
                          hidden, n_hidden, actor_hidden, normalization, lia_alpha, lia_beta,
-                         min_distance, optimizer_class, optimizer_kwargs, squash_output=True)
+                         min_distance, optimizer_class, optimizer_kwargs, squash_output=True,
+                         bind_distance=bind_distance)
         self.actor_arch, self.critic_input, self.critic_obs = actor_arch, critic_input, critic_obs
         self.critic_task_features, self.critic_competition = critic_task_features, critic_competition
         self.n_robots = n_robots if critic_input == "joint" else None

@@ -20,7 +20,7 @@ from gymnasium import spaces
 from stable_baselines3.common.type_aliases import Schedule
 from torch import nn
 
-from sb3_swarm.common.observation import ObservationView
+from sb3_swarm.common.observation import DEFAULT_BIND_DISTANCE, ObservationView
 from sb3_swarm.lia import pairwise_distances
 from sb3_swarm.qmix.policies import AgentQNetwork, QMIXPolicy
 
@@ -141,7 +141,8 @@ class LINDAPolicy(QMIXPolicy):
                  state_embed: int = 64, mixing_embed: int = 32, hypernet_embed: int = 64,
                  awareness_dim: int = 4, awareness_hidden: int = 64, kl_coefficient: float = 1e-3,
                  optimizer_class: type[th.optim.Optimizer] = th.optim.Adam,
-                 optimizer_kwargs: dict[str, Any] | None = None) -> None:
+                 optimizer_kwargs: dict[str, Any] | None = None,
+                 bind_distance: float = DEFAULT_BIND_DISTANCE) -> None:
         if obs_alpha < 1:
             raise ValueError("LINDA builds awareness of the neighbours in the observation: the "
                              f"env needs alpha >= 1, got alpha={obs_alpha}")
@@ -152,7 +153,7 @@ class LINDAPolicy(QMIXPolicy):
         self.kl_coefficient = kl_coefficient
         super().__init__(observation_space, action_space, lr_schedule, max_tasks, obs_alpha,
                          hidden, n_hidden, q_arch, normalization, state_embed, mixing_embed,
-                         hypernet_embed, optimizer_class, optimizer_kwargs)
+                         hypernet_embed, optimizer_class, optimizer_kwargs, bind_distance)
 
     def _make_q_net(self) -> AwareQNetwork:
         return AwareQNetwork(self.view, self.obs_dim, self.hidden, self.n_hidden,

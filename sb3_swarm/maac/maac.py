@@ -73,6 +73,7 @@ class MAAC(SwarmLoadMixin, JointReplayMixin, OffPolicyAlgorithm):
     """
 
     policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {"MlpPolicy": MAACPolicy}
+    algo_name: ClassVar[str] = "maac"  # the name its zips carry (sb3_swarm.algorithms)
     default_attention: ClassVar[str] = "dense"
     policy: MAACPolicy
     actor: SwarmActor
@@ -81,18 +82,35 @@ class MAAC(SwarmLoadMixin, JointReplayMixin, OffPolicyAlgorithm):
     critic_target: AttentionCritic
     replay_buffer: JointReplayBuffer
 
-    def __init__(self, policy: str | type[MAACPolicy], env: GymEnv | str,
-                 learning_rate: float | Schedule = 1e-3, actor_learning_rate: float = 2e-3,
-                 buffer_size: int = 1_000_000, learning_starts: int = 10_000,
-                 batch_size: int = 64, tau: float = 0.01, gamma: float = 0.95,
-                 train_freq: int | tuple[int, str] = 1, gradient_steps: int = 1,
-                 n_steps: int = 1, ent_coef: float = 0.01, attention: str | None = None,
-                 attention_heads: int = 4, lia_alpha: int = 10, lia_beta: float = -1.0,
-                 logit_regularization: float = 1e-3, max_grad_norm: float = 10.0,
-                 stats_window_size: int = 100, tensorboard_log: str | None = None,
-                 policy_kwargs: dict[str, Any] | None = None, verbose: int = 0,
-                 seed: int | None = None, device: th.device | str = "auto",
-                 _init_setup_model: bool = True) -> None:
+    def __init__(
+        self,
+        policy: str | type[MAACPolicy],
+        env: GymEnv | str,
+        learning_rate: float | Schedule = 1e-3,
+        actor_learning_rate: float = 2e-3,
+        buffer_size: int = 1_000_000,
+        learning_starts: int = 10_000,
+        batch_size: int = 64,
+        tau: float = 0.01,
+        gamma: float = 0.95,
+        train_freq: int | tuple[int, str] = 1,
+        gradient_steps: int = 1,
+        n_steps: int = 1,
+        ent_coef: float = 0.01,
+        attention: str | None = None,
+        attention_heads: int = 4,
+        lia_alpha: int = 10,
+        lia_beta: float = -1.0,
+        logit_regularization: float = 1e-3,
+        max_grad_norm: float = 10.0,
+        stats_window_size: int = 100,
+        tensorboard_log: str | None = None,
+        policy_kwargs: dict[str, Any] | None = None,
+        verbose: int = 0,
+        seed: int | None = None,
+        device: th.device | str = "auto",
+        _init_setup_model: bool = True,
+    ) -> None:
         attention = attention or self.default_attention
         if attention not in ATTENTIONS:
             raise ValueError(f"attention={attention!r}: must be one of {ATTENTIONS}")
@@ -114,16 +132,12 @@ class MAAC(SwarmLoadMixin, JointReplayMixin, OffPolicyAlgorithm):
         if _init_setup_model:
             self._setup_model()
 
-    @property
-    def algo_name(self) -> str:
-        """The name this model's zips carry (``"maac"`` or ``"lia_maac"``)."""
-        return "lia_maac" if self.attention == "lia" else "maac"
-
     # ------------------------------------------------------------------ setup
     def _setup_model(self) -> None:
         self._bind_swarm_metadata(self.algo_name)
         self.policy_kwargs = {**self.policy_kwargs, "max_tasks": self.swarm_metadata["max_tasks"],
                               "obs_alpha": self.swarm_metadata["alpha"],
+                              "bind_distance": self.bind_distance,
                               "actor_learning_rate": self.actor_learning_rate,
                               "attention": self.attention, "attention_heads": self.attention_heads,
                               "lia_alpha": self.lia_alpha, "lia_beta": self.lia_beta}
@@ -235,18 +249,5 @@ class LIA_MAAC(MAAC):
     """MAAC whose critic attends only to the LIA related set G_i, with the eq. 16 weights as a
     log-prior on the attention logits (``attention="lia"``); its cost grows with N x |G_i|."""
 
+    algo_name: ClassVar[str] = "lia_maac"
     default_attention: ClassVar[str] = "lia"
-
-
-def sample_maac_params(trial: Any, n_actions: int, n_envs: int,
-                       additional_args: dict) -> dict[str, Any]:
-    """Optuna search space of MAAC and LIA_MAAC (rl_zoo3's sampler signature)."""
-    return {
-        "learning_rate": trial.suggest_float("learning_rate", 1e-4, 3e-3, log=True),
-        "actor_learning_rate": trial.suggest_float("actor_learning_rate", 1e-4, 5e-3, log=True),
-        "tau": trial.suggest_categorical("tau", [0.005, 0.01, 0.02, 0.05]),
-        "batch_size": trial.suggest_categorical("batch_size", [16, 32, 64]),
-        "gamma": trial.suggest_categorical("gamma", [0.95, 0.99, 1.0]),
-        "n_steps": trial.suggest_categorical("n_steps", [1, 5, 10, 25]),
-        "ent_coef": trial.suggest_float("ent_coef", 1e-3, 0.3, log=True),
-    }

@@ -27,7 +27,7 @@ from stable_baselines3.common.type_aliases import Schedule
 from torch import nn
 
 from sb3_swarm.common.actor_critic import TargetActorCriticPolicy
-from sb3_swarm.common.observation import ObservationView
+from sb3_swarm.common.observation import DEFAULT_BIND_DISTANCE, ObservationView
 from sb3_swarm.common.torch_layers import MASKED_LOGIT, ResidualMLP, SwarmActor
 from sb3_swarm.lia import nearest_robots, pairwise_distances, related_set
 
@@ -248,10 +248,11 @@ class MAACPolicy(TargetActorCriticPolicy):
                  attention_heads: int = 4, lia_alpha: int = 10, lia_beta: float = -1.0,
                  min_distance: float = 1e-3,
                  optimizer_class: type[th.optim.Optimizer] = th.optim.Adam,
-                 optimizer_kwargs: dict[str, Any] | None = None) -> None:
+                 optimizer_kwargs: dict[str, Any] | None = None,
+                 bind_distance: float = DEFAULT_BIND_DISTANCE) -> None:
         super().__init__(observation_space, action_space, max_tasks, obs_alpha, actor_learning_rate,
                          hidden, n_hidden, actor_hidden, normalization, lia_alpha, lia_beta,
-                         min_distance, optimizer_class, optimizer_kwargs)
+                         min_distance, optimizer_class, optimizer_kwargs, bind_distance=bind_distance)
         self.attention, self.attention_heads = attention, attention_heads
         self._build(lr_schedule)
 

@@ -29,6 +29,7 @@ from stable_baselines3.common.vec_env import VecEnv, unwrap_vec_normalize
 from sb3_swarm.common.env_config import swarm_config_of
 from sb3_swarm.common.loading import SwarmLoadMixin
 from sb3_swarm.common.metadata import check_compatible, make_metadata
+from sb3_swarm.common.observation import bind_distance_of
 from sb3_swarm.envs.config import SwarmConfig
 from sb3_swarm.mappo.policies import CENTRALIZED_VALUES, MAPPOPolicy, context_size
 
@@ -60,9 +61,17 @@ class MAPPORolloutBuffer(RolloutBuffer):
     contexts: np.ndarray
     free: np.ndarray
 
-    def __init__(self, buffer_size: int, observation_space: spaces.Space, action_space: spaces.Space,
-                 device: th.device | str = "auto", gae_lambda: float = 1, gamma: float = 0.99,
-                 n_envs: int = 1, context_dim: int = 0) -> None:
+    def __init__(
+        self,
+        buffer_size: int,
+        observation_space: spaces.Space,
+        action_space: spaces.Space,
+        device: th.device | str = "auto",
+        gae_lambda: float = 1,
+        gamma: float = 0.99,
+        n_envs: int = 1,
+        context_dim: int = 0,
+    ) -> None:
         self.context_dim = context_dim
         super().__init__(buffer_size, observation_space, action_space, device, gae_lambda, gamma,
                          n_envs)
@@ -150,23 +159,42 @@ class MAPPO(SwarmLoadMixin, PPO):
     """
 
     policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {"MlpPolicy": MAPPOPolicy}
+    algo_name: ClassVar[str] = "mappo"  # the name its zips carry (sb3_swarm.algorithms)
     default_centralized_value: ClassVar[str] = "global"
     policy: MAPPOPolicy
     rollout_buffer: MAPPORolloutBuffer
 
-    def __init__(self, policy: str | type[MAPPOPolicy], env: GymEnv | str,
-                 learning_rate: float | Schedule = 5e-4, n_steps: int = 150,
-                 batch_size: int = 1024, n_epochs: int = 5, gamma: float = 0.99,
-                 gae_lambda: float = 0.95, clip_range: float | Schedule = 0.2,
-                 clip_range_vf: float | Schedule | None = 0.2, normalize_advantage: bool = True,
-                 ent_coef: float = 0.01, vf_coef: float = 0.5, max_grad_norm: float = 0.5,
-                 target_kl: float | None = None, centralized_value: str | None = None,
-                 lia_alpha: int = 10, lia_beta: float = -1.0, value_normalization: bool = True,
-                 value_norm_beta: float = 0.95, actor_learning_starts: int = 0,
-                 stats_window_size: int = 100,
-                 tensorboard_log: str | None = None, policy_kwargs: dict[str, Any] | None = None,
-                 verbose: int = 0, seed: int | None = None, device: th.device | str = "auto",
-                 _init_setup_model: bool = True) -> None:
+    def __init__(
+        self,
+        policy: str | type[MAPPOPolicy],
+        env: GymEnv | str,
+        learning_rate: float | Schedule = 5e-4,
+        n_steps: int = 150,
+        batch_size: int = 1024,
+        n_epochs: int = 5,
+        gamma: float = 0.99,
+        gae_lambda: float = 0.95,
+        clip_range: float | Schedule = 0.2,
+        clip_range_vf: float | Schedule | None = 0.2,
+        normalize_advantage: bool = True,
+        ent_coef: float = 0.01,
+        vf_coef: float = 0.5,
+        max_grad_norm: float = 0.5,
+        target_kl: float | None = None,
+        centralized_value: str | None = None,
+        lia_alpha: int = 10,
+        lia_beta: float = -1.0,
+        value_normalization: bool = True,
+        value_norm_beta: float = 0.95,
+        actor_learning_starts: int = 0,
+        stats_window_size: int = 100,
+        tensorboard_log: str | None = None,
+        policy_kwargs: dict[str, Any] | None = None,
+        verbose: int = 0,
+        seed: int | None = None,
+        device: th.device | str = "auto",
+        _init_setup_model: bool = True,
+    ) -> None:
         centralized_value = centralized_value or self.default_centralized_value
         if centralized_value not in CENTRALIZED_VALUES:
             raise ValueError(f"centralized_value={centralized_value!r}: must be one of "
@@ -196,11 +224,6 @@ class MAPPO(SwarmLoadMixin, PPO):
         if _init_setup_model:
             self._setup_model()
 
-    @property
-    def algo_name(self) -> str:
-        """The name this model's zips carry (``"mappo"`` or ``"lia_mappo"``)."""
-        return "lia_mappo" if self.centralized_value == "lia" else "mappo"
-
     # ------------------------------------------------------------------ setup
     def _check_env(self, env: VecEnv) -> SwarmConfig:
         config = swarm_config_of(env, type(self).__name__, "discrete")
@@ -220,10 +243,12 @@ class MAPPO(SwarmLoadMixin, PPO):
             if getattr(self, "swarm_metadata", None) is None:
                 self.swarm_metadata = make_metadata(self.algo_name, config)
             self.n_robots = config.n_robots
+            self.bind_distance = bind_distance_of(config)
         elif getattr(self, "swarm_metadata", None) is None:
             raise ValueError(f"{type(self).__name__} needs a swarm env to build its model")
         max_tasks, obs_alpha = self.swarm_metadata["max_tasks"], self.swarm_metadata["alpha"]
         self.policy_kwargs = {**self.policy_kwargs, "max_tasks": max_tasks, "obs_alpha": obs_alpha,
+                              "bind_distance": self.bind_distance,
                               "centralized_value": self.centralized_value,
                               "lia_alpha": self.lia_alpha, "lia_beta": self.lia_beta,
                               "value_norm_beta": self.value_norm_beta}
@@ -411,19 +436,5 @@ class LIA_MAPPO(MAPPO):
     nearest robots plus every robot whose effective target (own-target slot) equals i's.
     """
 
+    algo_name: ClassVar[str] = "lia_mappo"
     default_centralized_value: ClassVar[str] = "lia"
-
-
-def sample_mappo_params(trial: Any, n_actions: int, n_envs: int,
-                        additional_args: dict) -> dict[str, Any]:
-    """Optuna search space of MAPPO and LIA_MAPPO (rl_zoo3's sampler signature)."""
-    return {
-        "learning_rate": trial.suggest_float("learning_rate", 1e-4, 2e-3, log=True),
-        "n_steps": trial.suggest_categorical("n_steps", [50, 150, 300]),
-        "batch_size": trial.suggest_categorical("batch_size", [256, 512, 1024, 2048]),
-        "n_epochs": trial.suggest_categorical("n_epochs", [3, 5, 10]),
-        "gamma": trial.suggest_categorical("gamma", [0.95, 0.98, 0.99, 1.0]),
-        "gae_lambda": trial.suggest_categorical("gae_lambda", [0.9, 0.95, 0.98]),
-        "clip_range": trial.suggest_categorical("clip_range", [0.1, 0.2, 0.3]),
-        "ent_coef": trial.suggest_float("ent_coef", 1e-4, 5e-2, log=True),
-    }

@@ -26,7 +26,7 @@ from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.type_aliases import Schedule
 from torch import nn
 
-from sb3_swarm.common.observation import ObservationView
+from sb3_swarm.common.observation import DEFAULT_BIND_DISTANCE, ObservationView
 from sb3_swarm.common.torch_layers import MASKED_LOGIT, ResidualMLP, SwarmActor
 from sb3_swarm.lia import aggregate, lia_weights, pairwise_distances, related_set
 
@@ -134,7 +134,8 @@ class MAPPOPolicy(BasePolicy):
                  min_distance: float = 1e-3, value_norm_beta: float = 0.95,
                  use_sde: bool = False,
                  optimizer_class: type[th.optim.Optimizer] = th.optim.Adam,
-                 optimizer_kwargs: dict[str, Any] | None = None) -> None:
+                 optimizer_kwargs: dict[str, Any] | None = None,
+                 bind_distance: float = DEFAULT_BIND_DISTANCE) -> None:
         if use_sde:
             raise ValueError("use_sde is for continuous actions; MAPPO's actions are discrete")
         if not isinstance(action_space, spaces.Discrete) or int(action_space.n) != max_tasks:
@@ -150,8 +151,8 @@ class MAPPOPolicy(BasePolicy):
         self.hidden, self.n_hidden, self.actor_hidden = hidden, n_hidden, actor_hidden
         self.actor_arch, self.normalization = actor_arch, normalization
         self.lia_alpha, self.lia_beta, self.min_distance = lia_alpha, lia_beta, min_distance
-        self.value_norm_beta = value_norm_beta
-        self.view = ObservationView(max_tasks, obs_alpha, observation_space.shape[0])
+        self.value_norm_beta, self.bind_distance = value_norm_beta, bind_distance
+        self.view = ObservationView(max_tasks, obs_alpha, observation_space.shape[0], bind_distance)
         obs_dim = observation_space.shape[0]
         width = actor_hidden or (64 if actor_arch != "mlp" else hidden)
         self.actor = SwarmActor(self.view, obs_dim, width, n_hidden, normalization, actor_arch)
@@ -169,6 +170,7 @@ class MAPPOPolicy(BasePolicy):
                     actor_arch=self.actor_arch, normalization=self.normalization,
                     lia_alpha=self.lia_alpha, lia_beta=self.lia_beta,
                     min_distance=self.min_distance, value_norm_beta=self.value_norm_beta,
+                    bind_distance=self.bind_distance,
                     lr_schedule=self._dummy_schedule, optimizer_class=self.optimizer_class,
                     optimizer_kwargs=self.optimizer_kwargs)
         return data

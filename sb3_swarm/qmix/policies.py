@@ -16,7 +16,7 @@ from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.type_aliases import Schedule
 from torch import nn
 
-from sb3_swarm.common.observation import ObservationView
+from sb3_swarm.common.observation import DEFAULT_BIND_DISTANCE, ObservationView
 from sb3_swarm.common.torch_layers import ResidualMLP
 
 Q_ARCHS = ("per_task", "mlp")
@@ -129,7 +129,8 @@ class QMIXPolicy(BasePolicy):
                  n_hidden: int = 2, q_arch: str = "per_task", normalization: str = "layer",
                  state_embed: int = 64, mixing_embed: int = 32, hypernet_embed: int = 64,
                  optimizer_class: type[th.optim.Optimizer] = th.optim.Adam,
-                 optimizer_kwargs: dict[str, Any] | None = None) -> None:
+                 optimizer_kwargs: dict[str, Any] | None = None,
+                 bind_distance: float = DEFAULT_BIND_DISTANCE) -> None:
         if not isinstance(action_space, spaces.Discrete) or int(action_space.n) != max_tasks:
             raise ValueError(f"QMIX needs Discrete({max_tasks}) actions (action_type='discrete'), "
                              f"got {action_space}")
@@ -139,8 +140,8 @@ class QMIXPolicy(BasePolicy):
         self.hidden, self.n_hidden, self.q_arch = hidden, n_hidden, q_arch
         self.normalization = normalization
         self.state_embed, self.mixing_embed = state_embed, mixing_embed
-        self.hypernet_embed = hypernet_embed
-        self.view = ObservationView(max_tasks, obs_alpha, observation_space.shape[0])
+        self.hypernet_embed, self.bind_distance = hypernet_embed, bind_distance
+        self.view = ObservationView(max_tasks, obs_alpha, observation_space.shape[0], bind_distance)
         self.obs_dim = observation_space.shape[0]
         self.q_net, self.q_net_target = self._make_q_net(), self._make_q_net()
         self.mixer, self.mixer_target = self._make_mixer(), self._make_mixer()
@@ -171,7 +172,8 @@ class QMIXPolicy(BasePolicy):
         data.update(max_tasks=self.max_tasks, obs_alpha=self.obs_alpha, hidden=self.hidden,
                     n_hidden=self.n_hidden, q_arch=self.q_arch, normalization=self.normalization,
                     state_embed=self.state_embed, mixing_embed=self.mixing_embed,
-                    hypernet_embed=self.hypernet_embed, lr_schedule=self._dummy_schedule,
+                    hypernet_embed=self.hypernet_embed, bind_distance=self.bind_distance,
+                    lr_schedule=self._dummy_schedule,
                     optimizer_class=self.optimizer_class, optimizer_kwargs=self.optimizer_kwargs)
         return data
 

@@ -38,7 +38,7 @@ class QMIX(SwarmLoadMixin, JointReplayMixin, OffPolicyAlgorithm):
     effective action is their target and their Q-values get no gradient. The TD error is
     divided by N, so the loss is in per-robot units at every swarm size.
 
-    Units as in SB3 (DESIGN §4): ``total_timesteps``, ``learning_starts``, ``buffer_size``
+    Units as in SB3 (docs/design.md §4): ``total_timesteps``, ``learning_starts``, ``buffer_size``
     and ``target_update_interval`` count robot transitions; ``batch_size`` counts sampled
     swarm steps (each N transitions).
 
@@ -75,17 +75,32 @@ class QMIX(SwarmLoadMixin, JointReplayMixin, OffPolicyAlgorithm):
     replay_buffer: JointReplayBuffer
     exploration_schedule: Schedule
 
-    def __init__(self, policy: str | type[QMIXPolicy], env: GymEnv | str,
-                 learning_rate: float | Schedule = 5e-4, buffer_size: int = 1_000_000,
-                 learning_starts: int = 10_000, batch_size: int = 32, tau: float = 1.0,
-                 gamma: float = 0.99, train_freq: int | tuple[int, str] = 1,
-                 gradient_steps: int = 1, n_steps: int = 1, target_update_interval: int = 10_000,
-                 exploration_fraction: float = 0.3, exploration_initial_eps: float = 1.0,
-                 exploration_final_eps: float = 0.05, max_grad_norm: float = 10.0,
-                 stats_window_size: int = 100, tensorboard_log: str | None = None,
-                 policy_kwargs: dict[str, Any] | None = None, verbose: int = 0,
-                 seed: int | None = None, device: th.device | str = "auto",
-                 _init_setup_model: bool = True) -> None:
+    def __init__(
+        self,
+        policy: str | type[QMIXPolicy],
+        env: GymEnv | str,
+        learning_rate: float | Schedule = 5e-4,
+        buffer_size: int = 1_000_000,
+        learning_starts: int = 10_000,
+        batch_size: int = 32,
+        tau: float = 1.0,
+        gamma: float = 0.99,
+        train_freq: int | tuple[int, str] = 1,
+        gradient_steps: int = 1,
+        n_steps: int = 1,
+        target_update_interval: int = 10_000,
+        exploration_fraction: float = 0.3,
+        exploration_initial_eps: float = 1.0,
+        exploration_final_eps: float = 0.05,
+        max_grad_norm: float = 10.0,
+        stats_window_size: int = 100,
+        tensorboard_log: str | None = None,
+        policy_kwargs: dict[str, Any] | None = None,
+        verbose: int = 0,
+        seed: int | None = None,
+        device: th.device | str = "auto",
+        _init_setup_model: bool = True,
+    ) -> None:
         if env is not None and not isinstance(env, str):
             swarm_config_of(env, type(self).__name__, "discrete")
         super().__init__(policy, env, learning_rate, buffer_size, learning_starts, batch_size,
@@ -116,7 +131,8 @@ class QMIX(SwarmLoadMixin, JointReplayMixin, OffPolicyAlgorithm):
     def _setup_model(self) -> None:
         self._bind_swarm_metadata(self.algo_name)
         self.policy_kwargs = {**self.policy_kwargs, "max_tasks": self.swarm_metadata["max_tasks"],
-                              "obs_alpha": self.swarm_metadata["alpha"]}
+                              "obs_alpha": self.swarm_metadata["alpha"],
+                              "bind_distance": self.bind_distance}
         self.replay_buffer_kwargs = {"n_robots": self.n_robots, "n_steps": self.n_steps,
                                      "gamma": self.gamma}
         with warnings.catch_warnings():

@@ -4,16 +4,15 @@ from __future__ import annotations
 
 import csv
 import json
-import os
 import shutil
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
+from sb3_swarm.common.files import replace_folder
+from sb3_swarm.common.runs import DONE, EVALUATIONS_FILE, HEURISTICS_DIR, UNFINISHED, portable_command
 from sb3_swarm.envs.config import parse_preset
-from sb3_swarm.sweep.runner import DONE, HEURISTICS_DIR, UNFINISHED, portable_command
-from sb3_swarm.zoo.callbacks import EVALUATIONS_FILE
 
 
 @dataclass(frozen=True)
@@ -145,24 +144,19 @@ def copy_inputs(root: str | Path, dest: str | Path) -> Path:
     files = [Path(run.folder) / run.done["zoo_run"] / EVALUATIONS_FILE
               for run in runs.runs if run.curve is not None]
     folders += [Path(e.folder) for run in runs.runs for e in run.evals.values()]
-    building = dest.with_name(f".{dest.name}.{os.getpid()}.tmp")
-    shutil.rmtree(building, ignore_errors=True)
-    building.mkdir(parents=True)
-    for folder in folders:
-        shutil.copytree(runs.root / folder, building / folder, dirs_exist_ok=True)
-    for file in files:
-        (building / file).parent.mkdir(parents=True, exist_ok=True)
-        shutil.copyfile(runs.root / file, building / file)
-    for run in runs.runs:
-        done = {**run.done, "command": portable_command(run.done["command"])}
-        (building / run.folder / DONE).write_text(json.dumps(done, indent=2, sort_keys=True) + "\n")
-    for folder in runs.incomplete:  # a marker, so that the copy lists them as unfinished too
-        (building / folder).mkdir(parents=True, exist_ok=True)
-        (building / folder / UNFINISHED).write_text(json.dumps(_why_unfinished(runs.root / folder),
-                                                               indent=2, sort_keys=True) + "\n")
-    old = dest.with_name(f".{dest.name}.{os.getpid()}.old")
-    if dest.exists():
-        os.replace(dest, old)
-    os.replace(building, dest)
-    shutil.rmtree(old, ignore_errors=True)
-    return dest
+
+    def build(building: Path) -> None:
+        for folder in folders:
+            shutil.copytree(runs.root / folder, building / folder, dirs_exist_ok=True)
+        for file in files:
+            (building / file).parent.mkdir(parents=True, exist_ok=True)
+            shutil.copyfile(runs.root / file, building / file)
+        for run in runs.runs:
+            done = {**run.done, "command": portable_command(run.done["command"])}
+            (building / run.folder / DONE).write_text(json.dumps(done, indent=2, sort_keys=True) + "\n")
+        for folder in runs.incomplete:  # a marker, so that the copy lists them as unfinished too
+            (building / folder).mkdir(parents=True, exist_ok=True)
+            (building / folder / UNFINISHED).write_text(json.dumps(_why_unfinished(runs.root / folder),
+                                                                   indent=2, sort_keys=True) + "\n")
+
+    return replace_folder(build, dest)

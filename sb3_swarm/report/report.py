@@ -10,7 +10,7 @@ from __future__ import annotations
 import warnings
 from pathlib import Path
 
-from sb3_swarm.evaluation.report import atomic_write_text
+from sb3_swarm.common.files import atomic_write_text
 from sb3_swarm.report import plots
 from sb3_swarm.report.collect import RunsDir, copy_inputs, load_runs
 from sb3_swarm.report.tables import TABLES, Stat, Table

@@ -37,7 +37,7 @@ LIA_PAIRS = (
     ("lia_maac", "maac", "the same (the chosen task's features)"),
 )
 BASELINES = LADDER  # the heuristics' rows, weakest to strongest
-REFERENCE = "oracle"  # DR leaves it out of the contest (DESIGN §6)
+REFERENCE = "oracle"  # DR leaves it out of the contest (docs/design.md §6)
 BOOTSTRAP_SEED = 0
 
 

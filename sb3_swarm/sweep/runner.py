@@ -40,25 +40,23 @@ from typing import Any
 
 import yaml
 
+from sb3_swarm.common.checkpoint import CHECKPOINTS, LATEST, CheckpointError, read_checkpoint
+from sb3_swarm.common.errors import SwarmError
+from sb3_swarm.common.files import atomic_copy, atomic_write_text
+from sb3_swarm.common.runs import DONE, HEURISTICS_DIR, TRAINED, UNFINISHED, portable_command
 from sb3_swarm.envs.config import make_config
 from sb3_swarm.evaluation import evaluate_methods, write_results
-from sb3_swarm.evaluation.report import atomic_write_text
 from sb3_swarm.sweep.spec import RunSpec, SweepSpec
-from sb3_swarm.zoo.checkpoint import CHECKPOINTS, LATEST, CheckpointError, read_checkpoint
 
-DONE = "done.json"
-TRAINED = "trained.json"
-UNFINISHED = "unfinished.json"
-HEURISTICS_DIR = "heuristics"
 #: Seconds a capped launcher gets to write its checkpoint after SIGTERM.
 TERM_GRACE_S = 120
 
 
-class RunFailed(RuntimeError):
+class RunFailed(SwarmError, RuntimeError):
     """A run could not finish; the message says why, in one line."""
 
 
-class RunUnfinished(RuntimeError):
+class RunUnfinished(SwarmError, RuntimeError):
     """A run was stopped by its wall-clock cap and checkpointed; the next sweep resumes it."""
 
 
@@ -104,12 +102,6 @@ def heuristics_are_done(spec: SweepSpec, runs_dir: Path, scale: str) -> bool:
 
 def _write_json(path: Path, data: dict[str, Any]) -> None:
     atomic_write_text(path, json.dumps(data, indent=2, sort_keys=True) + "\n")
-
-
-def _atomic_copy(source: Path, target: Path) -> None:
-    tmp = target.with_name(f".{target.name}.{os.getpid()}.tmp")
-    shutil.copyfile(source, tmp)
-    os.replace(tmp, target)
 
 
 def _evaluate(methods: list[str], labels: dict[str, str], spec: SweepSpec, scale: str,
@@ -218,22 +210,6 @@ def _last_line(path: Path) -> str:
     return lines[-1].strip() if lines else "(no output)"
 
 
-def portable_command(command: list[str] | str, root: Path | None = None) -> str:
-    """``command`` as a shell line without this machine's paths: the interpreter as ``python``,
-    paths under ``root`` (default: the working directory) relative to it."""
-    words = shlex.split(command) if isinstance(command, str) else list(command)
-    root = Path(root or os.getcwd()).resolve()
-
-    def relative(word: str) -> str:
-        if word == sys.executable or Path(word).name.startswith("python") and os.path.isabs(word):
-            return "python"
-        if os.path.isabs(word) and Path(word).is_relative_to(root):
-            return str(Path(word).relative_to(root))
-        return word
-
-    return shlex.join(relative(word) for word in words)
-
-
 def _unfinished(folder: Path) -> dict[str, Any]:
     try:
         return json.loads((folder / UNFINISHED).read_text())
@@ -282,7 +258,7 @@ def train_run(spec: SweepSpec, run: RunSpec, folder: Path) -> dict[str, Any]:
     source, model = next(((name, path) for name, path in candidates if path.is_file()), (None, None))
     if model is None:
         raise RunFailed(f"training left no model in {zoo}")
-    _atomic_copy(model, folder / "model.zip")
+    atomic_copy(model, folder / "model.zip")
     record = {"command": portable_command(command), "resumed": resumed, "capped": False,
               "timesteps": budget, "train_wall_clock_s": round(seconds, 1), "model_source": source,
               "zoo_run": str(zoo.relative_to(folder))}

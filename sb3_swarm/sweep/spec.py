@@ -35,6 +35,7 @@ from typing import Any
 
 import yaml
 
+from sb3_swarm.common.errors import SwarmError
 from sb3_swarm.envs.config import ConfigError, make_config, parse_preset
 from sb3_swarm.evaluation import HELD_OUT_FIRST_SEED, VALIDATION_FIRST_SEED
 from sb3_swarm.evaluation.methods import HEURISTICS
@@ -46,7 +47,7 @@ TRAIN_DEFAULTS = {"eval_freq": 25_000, "eval_episodes": 5, "save_freq": -1}
 EVAL_DEFAULTS = {"scenarios": 100, "first_seed": HELD_OUT_FIRST_SEED}
 
 
-class SpecError(ValueError):
+class SpecError(SwarmError, ValueError):
     """An invalid sweep spec; the message names the field."""
 
 
@@ -165,16 +166,16 @@ def _seeds(path: Path, value: Any) -> tuple[int, ...]:
 
 
 def _algorithm(path: Path, name: Any, entry: Any, scales: tuple[str, ...]) -> AlgorithmSpec:
-    from sb3_swarm.zoo.algorithms import ZOO_ALGORITHMS
+    from sb3_swarm.algorithms import ALGORITHMS
 
     where = f"algorithms.{name}"
     if not isinstance(name, str) or not name or "/" in name:
         raise _fail(path, where, "a label must be a non-empty string without '/'")
     entry = _mapping(path, where, entry, ALGO_KEYS)
     algo = entry.get("algo", name)
-    if algo not in ZOO_ALGORITHMS:
+    if algo not in ALGORITHMS:
         raise _fail(path, f"{where}.algo" if "algo" in entry else where,
-                    f"unknown algorithm {algo!r}; known: {', '.join(sorted(ZOO_ALGORITHMS))}")
+                    f"unknown algorithm {algo!r}; known: {', '.join(sorted(ALGORITHMS))}")
     for key in ("conf", "budget", "wall_clock_cap_s"):
         if key not in entry:
             raise _fail(path, f"{where}.{key}", "is required")

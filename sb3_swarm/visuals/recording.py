@@ -5,12 +5,12 @@ from __future__ import annotations
 import math
 import os
 import tempfile
-import uuid
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from sb3_swarm.common.files import move_into_place, temporary_sibling
 from sb3_swarm.envs.backends import BACKENDS, check_backend, make_world  # noqa: F401
 from sb3_swarm.envs.config import SwarmConfig
 from sb3_swarm.envs.world import SwarmWorld
@@ -79,9 +79,7 @@ class _VideoWriter:
 
     def __init__(self, path: Path, fps: float) -> None:
         self.path = path
-        # a hidden sibling (same folder: os.replace is atomic), created with the usual umask
-        self.tmp = path.parent / f".{path.stem}.{os.getpid()}-{uuid.uuid4().hex[:8]}.partial{path.suffix}"
-        self.tmp.touch(exist_ok=False)
+        self.tmp = temporary_sibling(path, suffix=f".partial{path.suffix}")
         self.frames = 0
         if path.suffix.lower() == ".gif":
             import imageio.v3 as iio
@@ -105,7 +103,7 @@ class _VideoWriter:
 
     def finish(self) -> None:
         self._file.close()
-        os.replace(self.tmp, self.path)
+        move_into_place(self.tmp, self.path)
 
     def abort(self) -> None:
         try:

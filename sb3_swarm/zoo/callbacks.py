@@ -10,15 +10,14 @@ from typing import Any
 import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback, EventCallback
 
+from sb3_swarm.common.files import atomic_save, atomic_save_model
+from sb3_swarm.common.runs import EVALUATIONS_FILE
 from sb3_swarm.envs.config import SwarmConfig
 from sb3_swarm.envs.world import SwarmWorld
 from sb3_swarm.evaluation import HELD_OUT_FIRST_SEED, VALIDATION_FIRST_SEED, ModelPolicy
 from sb3_swarm.evaluation.evaluate import run_episode, scenario_bounds
 from sb3_swarm.evaluation.progress import Progress
 from sb3_swarm.heuristics import GreedyPolicy
-from sb3_swarm.zoo.checkpoint import atomic_save, atomic_save_model
-
-EVALUATIONS_FILE = "evaluations.npz"
 
 
 class _NormalizedModelPolicy(ModelPolicy):
@@ -33,7 +32,7 @@ class _NormalizedModelPolicy(ModelPolicy):
 
 
 class SwarmEvalCallback(EventCallback):
-    """Validation of the model being trained, in the paper's terms (DESIGN §6).
+    """Validation of the model being trained, in the paper's terms (docs/design.md §6).
 
     Every ``eval_freq`` timesteps (robot transitions, as SB3 counts ``num_timesteps``; the
     swarm VecEnv advances ``num_envs`` of them per call, so the callback fires every

@@ -1,4 +1,4 @@
-"""rl_zoo3's ``ExperimentManager`` on the swarm's PettingZoo env (DESIGN §7, NOTES rl_zoo3).
+"""rl_zoo3's ``ExperimentManager`` on the swarm's PettingZoo env (docs/design.md §7, NOTES rl_zoo3).
 
 The zoo reads the yaml, builds schedules, action noise, ``normalize``, ``vec_env_wrapper``,
 ``callback`` and the Optuna study as usual; this subclass changes what the zoo cannot do
@@ -41,28 +41,31 @@ from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.save_util import load_from_pkl
 from stable_baselines3.common.vec_env import VecEnv, VecFrameStack, VecNormalize
 
+from sb3_swarm.algorithms import ALGORITHMS
+from sb3_swarm.common.checkpoint import (
+    LAST_OBS,
+    REPLAY_BUFFER,
+    VECNORMALIZE,
+    Checkpoint,
+    CheckpointError,
+    write_checkpoint,
+)
+from sb3_swarm.common.errors import SwarmError
+from sb3_swarm.common.features_extractor import PerTaskExtractor
+from sb3_swarm.common.files import atomic_save, atomic_save_model
 from sb3_swarm.common.imitation import check_imitation_settings, imitate
 from sb3_swarm.common.metadata import make_metadata
+from sb3_swarm.common.observation import bind_distance_of
 from sb3_swarm.envs.config import ConfigError, SwarmConfig, make_config, parse_preset
 from sb3_swarm.envs.vec_env import make_swarm_vec_env
-from sb3_swarm.zoo.algorithms import ZOO_ALGORITHMS, hyperparameter_keys
 from sb3_swarm.zoo.callbacks import (
     SwarmCheckpointCallback,
     SwarmEvalCallback,
     TrainingProgressCallback,
     TrialSwarmEvalCallback,
 )
-from sb3_swarm.zoo.checkpoint import (
-    LAST_OBS,
-    REPLAY_BUFFER,
-    VECNORMALIZE,
-    Checkpoint,
-    CheckpointError,
-    atomic_save,
-    atomic_save_model,
-    write_checkpoint,
-)
 from sb3_swarm.zoo.monitor import SwarmVecMonitor
+from sb3_swarm.zoo.registration import hyperparameter_keys
 
 #: Launcher settings stored in a checkpoint and reused by ``--resume`` (see sb3_swarm.train).
 RESUMED_ARGS = ("eval_freq", "eval_episodes", "save_freq", "tensorboard_log", "log_interval",
@@ -71,7 +74,7 @@ RESUMED_ARGS = ("eval_freq", "eval_episodes", "save_freq", "tensorboard_log", "l
 VEC_ENV_KWARGS = ("infos",)
 
 
-class TrainError(ValueError):
+class TrainError(SwarmError, ValueError):
     """A training run cannot start or continue; the message says why, in one line."""
 
 
@@ -147,15 +150,15 @@ class SwarmExperimentManager(ExperimentManager):
 
     def __init__(self, args: Any, algo: str, env_id: str, log_folder: str, *zoo_args: Any,
                  resume: Checkpoint | None = None, **zoo_kwargs: Any) -> None:
-        if algo not in ZOO_ALGORITHMS:
-            raise TrainError(f"unknown algorithm {algo!r}; known: {', '.join(sorted(ZOO_ALGORITHMS))}")
+        if algo not in ALGORITHMS:
+            raise TrainError(f"unknown algorithm {algo!r}; known: {', '.join(sorted(ALGORITHMS))}")
         try:
             parse_preset(env_id)
         except ConfigError as error:
             raise TrainError(f"--env: {error}") from None
         self.resume = resume
         super().__init__(args, algo, env_id, log_folder, *zoo_args, **zoo_kwargs)
-        self.action_type = ZOO_ALGORITHMS[algo].action_type
+        self.action_type = ALGORITHMS[algo].action_type
         self.base_seed = self.seed
         self.interrupted = False
         self.saved_hyperparams: dict[str, Any] = {}
@@ -244,7 +247,7 @@ class SwarmExperimentManager(ExperimentManager):
         return content.get(self.env_name.gym_id, content.get("default"))
 
     def _check_hyperparameters(self, hyperparams: dict[str, Any]) -> None:
-        cls = ZOO_ALGORITHMS[self.algo].cls
+        cls = ALGORITHMS[self.algo].cls
         unknown = sorted(set(hyperparams) - hyperparameter_keys(cls))
         where = "the checkpoint" if self.resume is not None else self.config
         if unknown:
@@ -274,7 +277,20 @@ class SwarmExperimentManager(ExperimentManager):
             eval_kwargs = self.env_kwargs
         self.swarm_config = self._config(self.env_kwargs)
         self.eval_config = self._config(eval_kwargs)
+        self._fit_features_extractor(result[0].get("policy_kwargs"))
         return result
+
+    def _fit_features_extractor(self, policy_kwargs: dict[str, Any] | None) -> None:
+        """Give a :class:`PerTaskExtractor` the env's ``max_tasks``, ``alpha`` and binding
+        distance (an entry's own ``features_extractor_kwargs`` win)."""
+        extractor = (policy_kwargs or {}).get("features_extractor_class")
+        if not (isinstance(extractor, type) and issubclass(extractor, PerTaskExtractor)):
+            return
+        config = self.swarm_config
+        policy_kwargs["features_extractor_kwargs"] = {
+            "max_tasks": config.max_tasks, "alpha": config.alpha,
+            "bind_distance": bind_distance_of(config),
+            **(policy_kwargs.get("features_extractor_kwargs") or {})}
 
     def _config(self, env_kwargs: dict[str, Any] | None) -> SwarmConfig:
         fields, _ = split_env_kwargs(env_kwargs)

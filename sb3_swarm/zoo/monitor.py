@@ -59,7 +59,7 @@ class SwarmVecMonitor(VecMonitor):
         obs, rewards, dones, infos = super().step_wait()
         self.swarm_returns += np.asarray(rewards).reshape(self.n_copies, self.n_robots).sum(axis=1)
         self.swarm_lengths += 1
-        # every robot of a copy ends its episode in the same step (DESIGN §2, episode end)
+        # every robot of a copy ends its episode in the same step (docs/design.md §2, episode end)
         for copy in np.flatnonzero(np.asarray(dones).reshape(self.n_copies, self.n_robots).any(axis=1)):
             self._write_row(copy, infos[copy * self.n_robots])
             self.swarm_returns[copy] = 0.0

@@ -22,13 +22,15 @@ import hashlib
 import json
 import os
 import shutil
-import tempfile
 import uuid
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from sb3_swarm.common.errors import SwarmError
+from sb3_swarm.common.files import atomic_write_text, fsync_dir, move_into_place
 
 CHECKPOINTS = "checkpoints"
 LATEST = "LATEST"
@@ -40,7 +42,7 @@ LAST_OBS = "last_obs.npy"
 FORMAT = 1
 
 
-class CheckpointError(ValueError):
+class CheckpointError(SwarmError, ValueError):
     """A checkpoint is missing, corrupt or does not fit the run; the message says which."""
 
 
@@ -71,63 +73,6 @@ def _sha256(path: Path) -> str:
         for block in iter(lambda: handle.read(1 << 20), b""):
             digest.update(block)
     return digest.hexdigest()
-
-
-def _fsync_dir(path: Path) -> None:
-    try:
-        fd = os.open(path, os.O_RDONLY)
-    except OSError:
-        return
-    try:
-        os.fsync(fd)
-    except OSError:
-        pass
-    finally:
-        os.close(fd)
-
-
-def atomic_save_model(model: Any, path: str | Path) -> Path:
-    """``model.save`` to a temporary file beside ``path``, then ``os.replace`` it there."""
-    path = Path(path)
-    if path.suffix != ".zip":
-        path = path.with_name(path.name + ".zip")
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.stem}.{uuid.uuid4().hex[:8]}.tmp.zip")
-    try:
-        model.save(tmp)
-        os.replace(tmp, path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
-    return path
-
-
-def usual_mode(path: str | Path) -> None:
-    """Give ``path`` the mode a plain ``open`` would (``mkstemp`` makes files 0600)."""
-    mask = os.umask(0)
-    os.umask(mask)
-    os.chmod(path, 0o666 & ~mask)
-
-
-def atomic_save(save: Any, path: str | Path) -> Path:
-    """Call ``save(tmp_path)`` and move the file to ``path`` atomically."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    os.close(fd)
-    try:
-        save(tmp)
-        usual_mode(tmp)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return path
-
-
-def atomic_text(path: str | Path, text: str) -> Path:
-    """Write ``text`` to ``path`` atomically (temporary file, then ``os.replace``)."""
-    return atomic_save(lambda tmp: Path(tmp).write_text(text), path)
 
 
 def write_checkpoint(run_dir: str | Path, model: Any, manifest: dict[str, Any],
@@ -161,16 +106,16 @@ def write_checkpoint(run_dir: str | Path, model: Any, manifest: dict[str, Any],
                 os.fsync(handle.fileno())
         full = {**manifest, "format": FORMAT, "num_timesteps": int(model.num_timesteps),
                 "files": files}
-        atomic_text(tmp / MANIFEST, json.dumps(full, indent=2, sort_keys=True, default=str))
-        _fsync_dir(tmp)
+        atomic_write_text(tmp / MANIFEST, json.dumps(full, indent=2, sort_keys=True, default=str))
+        fsync_dir(tmp)
         final = root / name
-        os.replace(tmp, final)
-        _fsync_dir(root)
+        move_into_place(tmp, final)
+        fsync_dir(root)
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
-    atomic_text(root / LATEST, name + "\n")
-    _fsync_dir(root)
+    atomic_write_text(root / LATEST, name + "\n")
+    fsync_dir(root)
     _prune(root, keep=max(keep, 1), latest=name)
     return final
 
