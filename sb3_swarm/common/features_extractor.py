@@ -19,12 +19,15 @@ In an rl-zoo yaml (``policy_kwargs`` strings are evaluated where ``importlib`` i
 
 from __future__ import annotations
 
+from typing import Any
+
 import torch as th
 from gymnasium import spaces
 from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 
-from sb3_swarm.common.observation import DEFAULT_BIND_DISTANCE, ObservationView
+from sb3_swarm.common.observation import DEFAULT_BIND_DISTANCE, ObservationView, bind_distance_of
 from sb3_swarm.common.torch_layers import ResidualMLP
+from sb3_swarm.envs.config import SwarmConfig
 
 OUTPUTS = ("scores", "embeddings")
 #: Task features of the observation layouts (v2 first: the default).
@@ -100,3 +103,14 @@ class PerTaskExtractor(BaseFeaturesExtractor):
         if self.output == "scores":
             return per_slot.masked_fill(~valid, PADDED_SCORE)[..., 0]
         return (per_slot * valid).flatten(-2)
+
+
+def fit_extractor_to_env(policy_kwargs: dict[str, Any] | None, config: SwarmConfig) -> None:
+    """Give a :class:`PerTaskExtractor` in ``policy_kwargs`` the env's ``max_tasks``, ``alpha``
+    and binding distance, in place (the entry's own ``features_extractor_kwargs`` win)."""
+    extractor = (policy_kwargs or {}).get("features_extractor_class")
+    if not (isinstance(extractor, type) and issubclass(extractor, PerTaskExtractor)):
+        return
+    policy_kwargs["features_extractor_kwargs"] = {
+        "max_tasks": config.max_tasks, "alpha": config.alpha, "bind_distance": bind_distance_of(config),
+        **(policy_kwargs.get("features_extractor_kwargs") or {})}

@@ -51,11 +51,10 @@ from sb3_swarm.common.checkpoint import (
     write_checkpoint,
 )
 from sb3_swarm.common.errors import SwarmError
-from sb3_swarm.common.features_extractor import PerTaskExtractor
+from sb3_swarm.common.features_extractor import fit_extractor_to_env
 from sb3_swarm.common.files import atomic_save, atomic_save_model
 from sb3_swarm.common.imitation import check_imitation_settings, imitate
 from sb3_swarm.common.metadata import make_metadata
-from sb3_swarm.common.observation import bind_distance_of
 from sb3_swarm.envs.config import ConfigError, SwarmConfig, make_config, parse_preset
 from sb3_swarm.envs.vec_env import make_swarm_vec_env
 from sb3_swarm.zoo.callbacks import (
@@ -277,20 +276,8 @@ class SwarmExperimentManager(ExperimentManager):
             eval_kwargs = self.env_kwargs
         self.swarm_config = self._config(self.env_kwargs)
         self.eval_config = self._config(eval_kwargs)
-        self._fit_features_extractor(result[0].get("policy_kwargs"))
+        fit_extractor_to_env(result[0].get("policy_kwargs"), self.swarm_config)
         return result
-
-    def _fit_features_extractor(self, policy_kwargs: dict[str, Any] | None) -> None:
-        """Give a :class:`PerTaskExtractor` the env's ``max_tasks``, ``alpha`` and binding
-        distance (an entry's own ``features_extractor_kwargs`` win)."""
-        extractor = (policy_kwargs or {}).get("features_extractor_class")
-        if not (isinstance(extractor, type) and issubclass(extractor, PerTaskExtractor)):
-            return
-        config = self.swarm_config
-        policy_kwargs["features_extractor_kwargs"] = {
-            "max_tasks": config.max_tasks, "alpha": config.alpha,
-            "bind_distance": bind_distance_of(config),
-            **(policy_kwargs.get("features_extractor_kwargs") or {})}
 
     def _config(self, env_kwargs: dict[str, Any] | None) -> SwarmConfig:
         fields, _ = split_env_kwargs(env_kwargs)
