@@ -56,3 +56,21 @@ def test_single_robot_and_global_mean():
     assert th.all(w == 0)
     m = mean_weights(2, 4)
     assert th.allclose(m.sum(-1), th.ones(2, 4)) and th.all(th.diagonal(m, dim1=1, dim2=2) == 0)
+
+
+def test_related_set_with_precomputed_nearest_is_the_same_set():
+    """The critic computes the nearest robots once per batch and reuses them for every action
+    it scores: the set must not change."""
+    import torch as th
+
+    from sb3_swarm.lia import nearest_robots, pairwise_distances, related_set
+
+    generator = th.Generator().manual_seed(0)
+    positions = th.rand(4, 9, 2, generator=generator)
+    actions = th.randint(0, 3, (4, 9), generator=generator)
+    rows = th.randint(0, 3, (4, 9), generator=generator)
+    distances = pairwise_distances(positions)
+    assert th.allclose(distances, (positions[:, :, None] - positions[:, None]).norm(dim=-1), atol=1e-6)
+    nearest = nearest_robots(distances, 3)
+    reused = related_set(distances, actions, 3, rows, nearest)
+    assert th.equal(reused, related_set(distances, actions, 3, rows))

@@ -9,7 +9,7 @@ from torch.nn import functional as F
 from sb3_swarm.common.metadata import ModelMismatchError
 from sb3_swarm.envs import make_config, make_swarm_vec_env
 from sb3_swarm.evaluation import ModelPolicy, evaluate_methods
-from sb3_swarm.lia import pairwise_distances
+from sb3_swarm.lia import nearest_robots, pairwise_distances
 from sb3_swarm.lia_maddpg import LIA_MADDPG, JointReplayBuffer
 
 
@@ -258,15 +258,16 @@ def test_critic_target_uses_the_next_steps_related_sets():
     data = model.replay_buffer.sample(16)
     seen = []
     original = model.critic_target.context
-    model.critic_target.context = lambda obs, actions, distances: seen.append((obs, actions, distances)) \
-        or original(obs, actions, distances)
+    model.critic_target.context = lambda obs, actions, geometry: seen.append((obs, actions, geometry)) \
+        or original(obs, actions, geometry)
     actions = model._effective_actions(data.observations, data.actions)
     target = model._target_q(data, actions)
-    obs, next_actions, distances = seen[0]
+    obs, next_actions, geometry = seen[0]
     next_obs = data.next_observations
     assert th.equal(obs, next_obs)
-    assert th.allclose(distances, pairwise_distances(model.view.positions(next_obs)))
-    assert not th.allclose(distances, pairwise_distances(model.view.positions(data.observations)))
+    assert th.allclose(geometry.distances, pairwise_distances(model.view.positions(next_obs)))
+    assert not th.allclose(geometry.distances, pairwise_distances(model.view.positions(data.observations)))
+    assert th.equal(geometry.nearest, nearest_robots(geometry.distances, model.critic.lia_alpha))
     assert th.equal(next_actions, model._effective_actions(next_obs, model.actor_target(next_obs)))
     moved = data._replace(observations=data.observations.flip(1))  # the stored step, shuffled
     assert th.equal(model._target_q(moved, actions.flip(1)), target), "the target reads t+1 only"

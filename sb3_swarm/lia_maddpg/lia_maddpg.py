@@ -227,15 +227,15 @@ class LIA_MADDPG(SwarmLoadMixin, JointReplayMixin, OffPolicyAlgorithm):
         choice = scores.masked_fill(~self.view.valid_tasks(obs), -float("inf")).argmax(-1)
         return th.where(self.view.free(obs), choice, self.view.own_target(obs))
 
-    def _gumbel_q(self, obs, logits, actions, actions_onehot, distances, free) -> th.Tensor:
+    def _gumbel_q(self, obs, logits, actions, actions_onehot, geometry, free) -> th.Tensor:
         """Q of robot i's straight-through Gumbel-softmax action, the others' kept (MADDPG)."""
         own = F.gumbel_softmax(logits, tau=self.gumbel_temperature, hard=True)
         row_actions = th.where(free > 0, own.argmax(-1), actions)
         own_onehot = th.where(free[..., None] > 0, own, actions_onehot)
-        context = self.critic.context(obs, actions, distances, row_actions, own_onehot)
+        context = self.critic.context(obs, actions, geometry, row_actions, own_onehot)
         return self.critic(obs, own_onehot, context)
 
-    def _expected_q(self, obs, logits, actions, distances, free) -> th.Tensor:
+    def _expected_q(self, obs, logits, actions, geometry, free) -> th.Tensor:
         """Expected advantage of robot i under softmax(logits / temperature) over every task,
         each task's Q evaluated by the critic with the others' actions kept, plus a small
         entropy bonus; the critic is not differentiated."""
@@ -245,7 +245,7 @@ class LIA_MADDPG(SwarmLoadMixin, JointReplayMixin, OffPolicyAlgorithm):
             for task in range(n_tasks):
                 row = th.where(free > 0, th.full_like(actions, task), actions)
                 row_onehot = F.one_hot(row, n_tasks).float()
-                context = self.critic.context(obs, actions, distances, row, row_onehot)
+                context = self.critic.context(obs, actions, geometry, row, row_onehot)
                 values.append(self.critic(obs, row_onehot, context))
             q_all = th.stack(values, -1).masked_fill(~th.isfinite(logits), 0.0)
             advantage = q_all - q_all.max(-1, keepdim=True).values
@@ -262,21 +262,21 @@ class LIA_MADDPG(SwarmLoadMixin, JointReplayMixin, OffPolicyAlgorithm):
             next_actions = actions
         else:
             next_actions = self._effective_actions(next_obs, self.actor_target(next_obs))
-        next_distances = self.critic_target.geometry(next_obs)
-        next_context = self.critic_target.context(next_obs, next_actions, next_distances)
+        next_geometry = self.critic_target.geometry(next_obs)
+        next_context = self.critic_target.context(next_obs, next_actions, next_geometry)
         next_onehot = F.one_hot(next_actions, self.view.max_tasks).float()
         next_q = self.critic_target(next_obs, next_onehot, next_context)
         # a robot that binds earns nothing more: its own episode ends there
         continues = self.view.free(next_obs).float() * (1.0 - data.terminated[:, None])
         return data.rewards + data.discounts[:, None] * continues * next_q
 
-    def _actor_step(self, obs, actions, actions_onehot, distances, free) -> float:
+    def _actor_step(self, obs, actions, actions_onehot, geometry, free) -> float:
         """One actor update through the critic (``actor_update``); returns the actor loss."""
         logits = self.actor.logits(obs)
         if self.actor_update == "expected":
-            actor_objective = self._expected_q(obs, logits, actions, distances, free)
+            actor_objective = self._expected_q(obs, logits, actions, geometry, free)
         else:
-            actor_objective = self._gumbel_q(obs, logits, actions, actions_onehot, distances, free)
+            actor_objective = self._gumbel_q(obs, logits, actions, actions_onehot, geometry, free)
         finite_logits = logits.masked_fill(~th.isfinite(logits), 0.0)
         actor_loss = -(actor_objective * free).sum() / free.sum().clamp_min(1.0) \
             + self.logit_regularization * finite_logits.pow(2).mean()
@@ -299,8 +299,8 @@ class LIA_MADDPG(SwarmLoadMixin, JointReplayMixin, OffPolicyAlgorithm):
             actions = self._effective_actions(obs, data.actions)
             actions_onehot = F.one_hot(actions, t).float()
             target_q = self._target_q(data, actions)
-            distances = self.critic.geometry(obs)
-            context = self.critic.context(obs, actions, distances)
+            geometry = self.critic.geometry(obs)
+            context = self.critic.context(obs, actions, geometry)
             q = self.critic(obs, actions_onehot, context)
             td = q - target_q
             weights = data.weights[:, None] * free
@@ -316,7 +316,7 @@ class LIA_MADDPG(SwarmLoadMixin, JointReplayMixin, OffPolicyAlgorithm):
                 self.replay_buffer.update_priorities(data.indices, step_td.detach().cpu().numpy())
 
             if self.num_timesteps >= self.actor_learning_starts:
-                actor_losses.append(self._actor_step(obs, actions, actions_onehot, distances, free))
+                actor_losses.append(self._actor_step(obs, actions, actions_onehot, geometry, free))
             polyak_update(self.critic.parameters(), self.critic_target.parameters(), self.tau)
             polyak_update(self.actor.parameters(), self.actor_target.parameters(), self.tau)
 

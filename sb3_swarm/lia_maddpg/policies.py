@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, NamedTuple
 
 import torch as th
 from gymnasium import spaces
@@ -12,10 +12,24 @@ from torch import nn
 from sb3_swarm.common.actor_critic import TargetActorCriticPolicy
 from sb3_swarm.common.observation import DEFAULT_BIND_DISTANCE, ObservationView
 from sb3_swarm.common.torch_layers import ResidualMLP, SwarmActor
-from sb3_swarm.lia import aggregate, lia_weights, mean_weights, pairwise_distances, related_set
+from sb3_swarm.lia import (
+    aggregate,
+    lia_weights,
+    mean_weights,
+    nearest_robots,
+    pairwise_distances,
+    related_set,
+)
 
 CRITIC_INPUTS = ("lia", "global_mean", "joint", "none")
 COMPETITION_SCALE = 10.0
+
+
+class Geometry(NamedTuple):
+    """What the related sets of one batch of swarm steps need of the positions alone."""
+
+    distances: th.Tensor  # (B, N, N)
+    nearest: th.Tensor  # (B, N, lia_alpha) indices, nearest first
 
 
 class LIACritic(nn.Module):
@@ -74,13 +88,15 @@ class LIACritic(nn.Module):
         """What the critic reads of a robot's observation (``critic_obs``)."""
         return obs if self.critic_obs == "full" else obs[..., 0:6]
 
-    def geometry(self, obs: th.Tensor) -> th.Tensor | None:
-        """Pairwise distances of a batch of swarm steps (B, N, obs_dim), computed once per batch."""
+    def geometry(self, obs: th.Tensor) -> Geometry | None:
+        """Distances and nearest robots of a batch of swarm steps (B, N, obs_dim), computed once
+        per batch: every action the batch is scored with reuses them."""
         if self.critic_input != "lia":
             return None
-        return pairwise_distances(self.view.positions(obs))
+        distances = pairwise_distances(self.view.positions(obs))
+        return Geometry(distances, nearest_robots(distances, self.lia_alpha))
 
-    def context(self, obs: th.Tensor, actions: th.Tensor, distances: th.Tensor | None,
+    def context(self, obs: th.Tensor, actions: th.Tensor, geometry: Geometry | None,
                 row_actions: th.Tensor | None = None,
                 row_onehot: th.Tensor | None = None) -> th.Tensor | None:
         """(B, N, C) context of every robot from the joint swarm data.
@@ -91,7 +107,7 @@ class LIACritic(nn.Module):
             (B, N, obs_dim) observations.
         actions
             (B, N) effective (stored) task index of every robot.
-        distances
+        geometry
             From :meth:`geometry`.
         row_actions, row_onehot
             Robot i's own replacement action (index and differentiable one-hot), for the
@@ -99,12 +115,12 @@ class LIACritic(nn.Module):
         """
         if self.critic_input == "none":
             return None
-        parts = [self.aggregates(obs, actions, distances, row_actions, row_onehot)]
+        parts = [self.aggregates(obs, actions, geometry, row_actions, row_onehot)]
         if self.use_competition:
             parts.append(self.competition(obs, actions, row_actions))
         return th.cat(parts, dim=-1)
 
-    def aggregates(self, obs: th.Tensor, actions: th.Tensor, distances: th.Tensor | None,
+    def aggregates(self, obs: th.Tensor, actions: th.Tensor, geometry: Geometry | None,
                    row_actions: th.Tensor | None = None,
                    row_onehot: th.Tensor | None = None) -> th.Tensor:
         """(B, N, C) phi_i(o), phi_i(a): eq. 14-16 over the related set (``"lia"``), the mean of
@@ -129,8 +145,9 @@ class LIACritic(nn.Module):
         if self.critic_input == "global_mean":
             weights = mean_weights(obs.shape[0], obs.shape[1], obs.device)
         else:
-            mask = related_set(distances, actions, self.lia_alpha, row_actions)
-            weights = lia_weights(distances, mask, self.lia_beta, self.min_distance)
+            mask = related_set(geometry.distances, actions, self.lia_alpha, row_actions,
+                               geometry.nearest)
+            weights = lia_weights(geometry.distances, mask, self.lia_beta, self.min_distance)
         return aggregate(weights, values)
 
     def competition(self, obs: th.Tensor, actions: th.Tensor,
