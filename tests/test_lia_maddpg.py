@@ -397,3 +397,22 @@ def test_closer_competitors_leave_out_robots_within_binding_distance():
     assert closer == 0.0, "45 m is within d_bind = 60 m: bound there, no competitor"
     default = ObservationView(1, 1, obs.shape[0])  # 30 m
     assert default.per_task(obs[None])[0, 0, -1] == 1.0
+
+
+def test_expected_update_adds_the_entropy_bonus():
+    """``entropy_coefficient`` adds c times the entropy of softmax(logits / temperature)."""
+    model = filled_model(actor_update="expected", gumbel_temperature=0.5)
+    data = model.replay_buffer.sample(8)
+    obs = data.observations
+    actions = model._effective_actions(obs, data.actions)
+    geometry, free = model.critic.geometry(obs), model.view.free(obs).float()
+    with th.no_grad():
+        logits = model.actor.logits(obs)
+        model.entropy_coefficient = 0.0
+        plain = model._expected_q(obs, logits, actions, geometry, free)
+        model.entropy_coefficient = 0.5
+        bonus = model._expected_q(obs, logits, actions, geometry, free)
+    probs = th.softmax(logits / 0.5, -1)
+    entropy = -(probs * th.log(probs.clamp_min(1e-8))).sum(-1)
+    assert entropy.min() > 0
+    assert th.allclose(bonus - plain, 0.5 * entropy, atol=1e-5)
