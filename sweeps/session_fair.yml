@@ -13,7 +13,7 @@
 name: session
 seeds: [0, 1, 2]
 scales: [N30-M5, N60-M10]
-heuristics: [greedy, greedy_utility, oracle]
+heuristics: [random, greedy, greedy_utility, local_auction, cbaa, oracle]
 train: {eval_freq: 50000, eval_episodes: 5, save_freq: 100000}
 eval: {scenarios: 100, first_seed: 100000}
 algorithms:

@@ -6,7 +6,7 @@ A spec looks like::
     seeds: 10                        # 0..9, or a list of seeds (< 90000: training seeds)
     scales: [N30-M5, N60-M10]        # where each algorithm is trained
     env_kwargs: {}                   # SwarmConfig overrides for training and evaluation
-    heuristics: [greedy, greedy_utility, oracle]
+    heuristics: [greedy, local_auction, cbaa:rounds=3]   # default: the whole ladder
     train: {eval_freq: 25000, eval_episodes: 5, save_freq: 50000}
     eval: {scenarios: 100, first_seed: 100000}
     algorithms:
@@ -38,7 +38,7 @@ import yaml
 from sb3_swarm.common.errors import SwarmError
 from sb3_swarm.envs.config import ConfigError, make_config, parse_preset
 from sb3_swarm.evaluation import HELD_OUT_FIRST_SEED, VALIDATION_FIRST_SEED
-from sb3_swarm.evaluation.methods import HEURISTICS
+from sb3_swarm.heuristics import HEURISTICS, LADDER, make_heuristic
 
 TOP_KEYS = {"name", "seeds", "scales", "env_kwargs", "heuristics", "train", "eval", "algorithms",
             "scalability"}
@@ -234,9 +234,14 @@ def load_spec(path: str | Path) -> SweepSpec:
     if not algos:
         raise _fail(path, "algorithms", "must name at least one algorithm")
     algorithms = tuple(_algorithm(path, name, entry, scales) for name, entry in algos.items())
-    heuristics = raw.get("heuristics", ["greedy", "greedy_utility", "oracle"])
-    if not isinstance(heuristics, list) or any(h not in HEURISTICS for h in heuristics):
+    heuristics = raw.get("heuristics", list(LADDER))
+    if not isinstance(heuristics, list) or not all(isinstance(h, str) for h in heuristics):
         raise _fail(path, "heuristics", f"must be a list of {list(HEURISTICS)}, got {heuristics!r}")
+    for k, heuristic in enumerate(heuristics):
+        try:
+            make_heuristic(heuristic)
+        except ValueError as error:
+            raise _fail(path, f"heuristics[{k}]", str(error)) from None
     if "greedy" not in heuristics:
         heuristics = ["greedy", *heuristics]  # every table compares against it
     env_kwargs = _mapping(path, "env_kwargs", raw.get("env_kwargs"))
