@@ -89,7 +89,7 @@ def cmd_benchmark(args: argparse.Namespace) -> None:
 
 
 def cmd_sweep(args: argparse.Namespace) -> None:
-    from sb3_swarm.sweep import load_spec, run_sweep
+    from sb3_swarm.experiments.sweep import load_spec, run_sweep
 
     spec = load_spec(args.spec)
     runs_dir = args.runs_dir or f"runs/{spec.name}"
@@ -102,7 +102,7 @@ def cmd_sweep(args: argparse.Namespace) -> None:
 
 
 def cmd_report(args: argparse.Namespace) -> None:
-    from sb3_swarm.report import write_report
+    from sb3_swarm.experiments.report import write_report
 
     if args.reps < 1:
         raise CommandError(f"--reps must be >= 1, got {args.reps}")
@@ -149,7 +149,7 @@ utility so far and the robots bound, with a legend.
 """
 DELEGATED = {  # they parse their own arguments (also run as python -m sb3_swarm.<name>)
     "quickstart": ("train LIA_MADDPG on N30-M5 and report it against the heuristics "
-                   "(summary.md, learning curve, GIF)", "sb3_swarm.quickstart"),
+                   "(summary.md, learning curve, GIF)", "sb3_swarm.experiments.quickstart"),
     "train": ("train any algorithm with the RL Zoo launcher (yaml hyperparameters, "
               "checkpoints, --resume, -optimize)", "sb3_swarm.train"),
     "enjoy": ("watch a trained run as rl_zoo3's enjoy does: record or evaluate its model",

@@ -4,9 +4,10 @@ import argparse
 
 import pytest
 
-from sb3_swarm import enjoy, quickstart, train
+from sb3_swarm import enjoy, train
 from sb3_swarm.argparsing import HelpFormatter
 from sb3_swarm.cli import build_parser, main
+from sb3_swarm.experiments import quickstart
 
 COMMANDS = ["quickstart", "train", "enjoy", "evaluate", "render", "sweep", "report", "benchmark"]
 INTERNAL = ("DESIGN", "``", ":mod:", ":class:", ":data:", "§")

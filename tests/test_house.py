@@ -32,8 +32,8 @@ def test_no_algorithm_package_imports_another(package):
 
 
 def test_experiment_layer_loads_neither_rl_zoo3_nor_optuna():
-    code = ("import sys, sb3_swarm.report, sb3_swarm.sweep\n"
-            "sb3_swarm.sweep.load_spec('sweeps/session.yml')\n"
+    code = ("import sys, sb3_swarm.experiments.report, sb3_swarm.experiments.sweep\n"
+            "sb3_swarm.experiments.sweep.load_spec('sweeps/session.yml')\n"
             "print(sorted(m for m in ('rl_zoo3', 'optuna') if m in sys.modules))")
     out = subprocess.run([sys.executable, "-c", code], cwd=PACKAGE.parent, capture_output=True,
                          text=True, check=True).stdout

@@ -13,8 +13,8 @@ DATA = "benchmarks/paper/session/sweep_data"  # as the report's command names it
 
 
 def test_committed_tables_are_remade_by_the_committed_data():
-    from sb3_swarm.report import load_runs, to_markdown
-    from sb3_swarm.report.tables import TABLES
+    from sb3_swarm.experiments.report import load_runs, to_markdown
+    from sb3_swarm.experiments.report.tables import TABLES
 
     runs = load_runs(ROOT / DATA)
     report = (SESSION / "report.md").read_text()

@@ -5,8 +5,8 @@ from pathlib import Path
 import yaml
 
 from sb3_swarm.cli import main as cli_main
+from sb3_swarm.experiments.quickstart import HYPERPARAMS
 from sb3_swarm.heuristics import LADDER
-from sb3_swarm.quickstart import HYPERPARAMS
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -7,9 +7,9 @@ import pytest
 
 pytest.importorskip("rliable")
 
+from sb3_swarm.experiments.report.collect import Evaluation, Run, RunsDir  # noqa: E402
+from sb3_swarm.experiments.report.tables import table_one, table_three  # noqa: E402
 from sb3_swarm.heuristics import LADDER  # noqa: E402
-from sb3_swarm.report.collect import Evaluation, Run, RunsDir  # noqa: E402
-from sb3_swarm.report.tables import table_one, table_three  # noqa: E402
 
 SHUFFLED = ["oracle", "cbaa", "greedy", "random", "local_auction", "greedy_utility"]
 

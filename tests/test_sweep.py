@@ -15,8 +15,8 @@ import yaml
 pytest.importorskip("ray")
 
 from sb3_swarm.cli import main as cli_main  # noqa: E402
-from sb3_swarm.report.tables import LIA_PAIRS  # noqa: E402
-from sb3_swarm.sweep import SpecError, load_spec, read_done, run_sweep  # noqa: E402
+from sb3_swarm.experiments.report.tables import LIA_PAIRS  # noqa: E402
+from sb3_swarm.experiments.sweep import SpecError, load_spec, read_done, run_sweep  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 CI_SPEC = ROOT / "sweeps" / "ci.yml"
@@ -161,8 +161,8 @@ def test_rerun_skips_finished_and_redoes_a_broken_run(ci_runs, tmp_path):
 def test_a_capped_done_json_is_no_result(ci_runs, tmp_path):
     """done.json files written before caps left runs unfinished: a capped one is redone and the
     report leaves it out."""
-    from sb3_swarm.report.collect import copy_inputs, load_runs
-    from sb3_swarm.sweep.runner import run_is_done
+    from sb3_swarm.experiments.report.collect import copy_inputs, load_runs
+    from sb3_swarm.experiments.sweep.runner import run_is_done
 
     spec, shared = ci_runs
     runs_dir = tmp_path / "runs"
@@ -215,8 +215,8 @@ def _start_one_run_sweep(tmp_path, budget, every):
 
 
 def test_the_wall_clock_cap_leaves_a_run_unfinished_and_the_next_sweep_resumes_it(tmp_path, monkeypatch):
-    from sb3_swarm.report.collect import load_runs
-    from sb3_swarm.sweep import runner
+    from sb3_swarm.experiments.report.collect import load_runs
+    from sb3_swarm.experiments.sweep import runner
 
     algorithms = yaml.safe_load(CI_SPEC.read_text())["algorithms"]
     entry = {**algorithms["lia_maddpg"], "conf": str(ROOT / algorithms["lia_maddpg"]["conf"]), "budget": 900}
@@ -301,7 +301,7 @@ def test_report_has_the_four_tables_with_their_runs(ci_runs, tmp_path, capsys):
 
 
 def test_report_copies_the_data_it_was_made_from(ci_runs, tmp_path):
-    from sb3_swarm.report import write_report
+    from sb3_swarm.experiments.report import write_report
 
     _, runs_dir = ci_runs
     out = tmp_path / "report"
@@ -318,7 +318,7 @@ def test_report_copies_the_data_it_was_made_from(ci_runs, tmp_path):
 
 
 def test_report_skips_tables_without_their_methods(ci_runs, tmp_path):
-    from sb3_swarm.report import write_report
+    from sb3_swarm.experiments.report import write_report
 
     _, runs_dir = ci_runs
     subset = tmp_path / "runs"

@@ -18,8 +18,8 @@ import numpy as np
 from scipy.stats import spearmanr
 
 from sb3_swarm.common.files import atomic_write_text
-from sb3_swarm.report.collect import RunsDir, load_runs
-from sb3_swarm.report.tables import LIA_PAIRS, pairwise_dr
+from sb3_swarm.experiments.report.collect import RunsDir, load_runs
+from sb3_swarm.experiments.report.tables import LIA_PAIRS, pairwise_dr
 
 # The paper's published figures (../shared/seed, LaTeX tables tab1, tab_lia, tab3, tab_nLIA).
 PAPER_TABLE_I_NATU = {  # N -> method -> NATU
@@ -122,7 +122,7 @@ def table_one(runs: RunsDir, n: int) -> list[str]:
 
 def table_two(runs: RunsDir, n: int) -> list[str]:
     """LIA minus no-LIA NATU and the LIA method's pairwise DR over its twin, for each of our
-    pairs (:data:`~sb3_swarm.report.tables.LIA_PAIRS`, with the critic inputs both get)."""
+    pairs (:data:`~sb3_swarm.experiments.report.tables.LIA_PAIRS`, with the critic inputs both get)."""
     scale = PAPER_SCALES[n]
     rows = []
     for (paper_lia, _), (lia_natu, twin_natu, paper_dr) in PAPER_TABLE_II[n].items():

@@ -14,14 +14,14 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from sb3_swarm.sweep.runner import (
+from sb3_swarm.experiments.sweep.runner import (
     execute_heuristics,
     execute_run,
     heuristics_are_done,
     run_is_done,
     stop_launchers,
 )
-from sb3_swarm.sweep.spec import SweepSpec
+from sb3_swarm.experiments.sweep.spec import SweepSpec
 
 
 @dataclass
@@ -57,7 +57,7 @@ def run_sweep(spec: SweepSpec, runs_dir: str | Path, ray_address: str | None = N
     Parameters
     ----------
     spec
-        A validated spec (:func:`~sb3_swarm.sweep.spec.load_spec`).
+        A validated spec (:func:`~sb3_swarm.experiments.sweep.spec.load_spec`).
     runs_dir
         Where the run folders go.
     ray_address

@@ -24,8 +24,8 @@ import numpy as np
 
 from sb3_swarm.envs.config import parse_preset
 from sb3_swarm.evaluation.report import method_order
+from sb3_swarm.experiments.report.collect import Evaluation, RunsDir
 from sb3_swarm.heuristics import LADDER
-from sb3_swarm.report.collect import Evaluation, RunsDir
 
 #: (LIA method, its no-LIA twin, the critic inputs of the two besides LIA) of Table II: a pair
 #: differs by LIA alone unless its inputs say otherwise.

@@ -11,9 +11,9 @@ import warnings
 from pathlib import Path
 
 from sb3_swarm.common.files import atomic_write_text
-from sb3_swarm.report import plots
-from sb3_swarm.report.collect import RunsDir, copy_inputs, load_runs
-from sb3_swarm.report.tables import TABLES, Stat, Table
+from sb3_swarm.experiments.report import plots
+from sb3_swarm.experiments.report.collect import RunsDir, copy_inputs, load_runs
+from sb3_swarm.experiments.report.tables import TABLES, Stat, Table
 
 DATA_DIR = "sweep_data"  # the copied runs' results in a report's folder (``copy_data``)
 
@@ -73,7 +73,7 @@ def write_report(runs_dir: str | Path, out: str | Path, reps: int = 2000,
     """Write the report of ``runs_dir`` into ``out``; return each table, or why it was skipped.
 
     ``reps`` is the number of bootstrap resamples of every confidence interval. With
-    ``copy_data`` the runs' results (:func:`~sb3_swarm.report.collect.copy_inputs`) are first
+    ``copy_data`` the runs' results (:func:`~sb3_swarm.experiments.report.collect.copy_inputs`) are first
     copied into ``out/sweep_data`` and the report is made from that copy, so that it ships with
     what it was made from.
     """
