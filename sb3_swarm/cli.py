@@ -147,7 +147,7 @@ Record one held-out episode of a method as a GIF or MP4: tasks are squares in th
 range, robots dots in the colour of their task; each frame says the method, scale, step, the
 utility so far and the robots bound, with a legend.
 """
-DELEGATED = {  # they parse their own arguments (also run as python -m sb3_swarm.<name>)
+DELEGATED = {  # they parse their own arguments (each also runs as python -m MODULE)
     "quickstart": ("train LIA_MADDPG on N30-M5 and report it against the heuristics "
                    "(summary.md, learning curve, GIF)", "sb3_swarm.experiments.quickstart"),
     "train": ("train any algorithm with the RL Zoo launcher (yaml hyperparameters, "
