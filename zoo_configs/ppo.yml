@@ -14,6 +14,11 @@
 # robots dither between tasks, and the linear head learns the one consistent choice it can
 # express at once: the same slot for everyone (MAPPO's actor, whose logits are the per-task scores
 # themselves, does not). The budgets are ppo_mlp.yml's: there is no plateau to tune them to.
+# Also tried in session 5 (N30-M5, seed 0, 450k timesteps, 10 validation scenarios, best of the
+# evaluations every 90k; load 3-4): a separate extractor for the value function
+# (share_features_extractor=False) -0.671, the same with ortho_init=False -0.793, rewards
+# normalized by VecNormalize (norm_reward) -0.795, and that with ent_coef 0 -0.816: the collapse
+# is not the shared extractor, the value scale or the entropy bonus.
 
 N30-M5:
   policy: MlpPolicy
