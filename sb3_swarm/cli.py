@@ -10,8 +10,8 @@ from collections.abc import Callable, Sequence
 import yaml
 
 from sb3_swarm.argparsing import OneLineParser
-from sb3_swarm.common.errors import SwarmError, run_entry
 from sb3_swarm.envs.config import make_config
+from sb3_swarm.errors import SwarmError, run_entry
 
 
 class CommandError(SwarmError):

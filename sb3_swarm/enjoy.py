@@ -18,7 +18,7 @@ from typing import Any
 import yaml
 
 from sb3_swarm.argparsing import OneLineParser
-from sb3_swarm.common.errors import SwarmError, run_entry
+from sb3_swarm.errors import SwarmError, run_entry
 
 PROG = "sb3-swarm enjoy"
 DESCRIPTION = """\

@@ -264,7 +264,7 @@ def print_outcome(result: TrainResult) -> None:
 def main(argv: Sequence[str] | None = None) -> int:
     """Command-line entry: 0 on success, 130 after Ctrl-C (a checkpoint was written),
     2 with one line on stderr for any error."""
-    from sb3_swarm.common.errors import run_entry
+    from sb3_swarm.errors import run_entry
 
     def run() -> int:
         result = train(argv)

@@ -57,7 +57,7 @@ def test_modules_and_functions_stay_readable():
 
 
 def test_every_error_derives_from_the_one_base():
-    from sb3_swarm.common.errors import SwarmError
+    from sb3_swarm.errors import SwarmError
 
     for path in PACKAGE.rglob("*.py"):
         for node in ast.walk(ast.parse(path.read_text())):

@@ -29,8 +29,8 @@ from typing import Any
 
 import numpy as np
 
-from sb3_swarm.common.errors import SwarmError
 from sb3_swarm.common.files import atomic_write_text, fsync_dir, move_into_place
+from sb3_swarm.errors import SwarmError
 
 CHECKPOINTS = "checkpoints"
 LATEST = "LATEST"

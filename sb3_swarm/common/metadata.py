@@ -7,9 +7,9 @@ import zipfile
 from pathlib import Path
 from typing import Any
 
-from sb3_swarm.common.errors import SwarmError
 from sb3_swarm.envs.config import OBSERVATION_FIELDS, SwarmConfig
 from sb3_swarm.envs.layout import LAYOUT_TASK_FEATURES, observation_size
+from sb3_swarm.errors import SwarmError
 
 METADATA_KEY = "swarm_metadata"
 

@@ -8,7 +8,7 @@ import re
 from dataclasses import dataclass, field
 from typing import Any
 
-from sb3_swarm.common.errors import SwarmError
+from sb3_swarm.errors import SwarmError
 
 MOTIONS = ("random", "horizontal", "vertical", "circular")
 REWARD_MODES = ("paper", "utility")

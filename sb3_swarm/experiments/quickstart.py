@@ -22,7 +22,7 @@ import numpy as np
 import yaml
 
 from sb3_swarm.argparsing import OneLineParser
-from sb3_swarm.common.errors import SwarmError, run_entry
+from sb3_swarm.errors import SwarmError, run_entry
 from sb3_swarm.evaluation.evaluate import HELD_OUT_FIRST_SEED
 
 PROG = "sb3-swarm quickstart"

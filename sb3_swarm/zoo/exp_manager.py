@@ -50,13 +50,13 @@ from sb3_swarm.common.checkpoint import (
     CheckpointError,
     write_checkpoint,
 )
-from sb3_swarm.common.errors import SwarmError
 from sb3_swarm.common.features_extractor import fit_extractor_to_env
 from sb3_swarm.common.files import atomic_save, atomic_save_model
 from sb3_swarm.common.imitation import check_imitation_settings, imitate
 from sb3_swarm.common.metadata import make_metadata
 from sb3_swarm.envs.config import ConfigError, SwarmConfig, make_config, parse_preset
 from sb3_swarm.envs.vec_env import make_swarm_vec_env
+from sb3_swarm.errors import SwarmError
 from sb3_swarm.zoo.callbacks import (
     SwarmCheckpointCallback,
     SwarmEvalCallback,

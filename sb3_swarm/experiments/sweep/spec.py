@@ -35,8 +35,8 @@ from typing import Any
 
 import yaml
 
-from sb3_swarm.common.errors import SwarmError
 from sb3_swarm.envs.config import ConfigError, make_config, parse_preset
+from sb3_swarm.errors import SwarmError
 from sb3_swarm.evaluation import HELD_OUT_FIRST_SEED, VALIDATION_FIRST_SEED
 from sb3_swarm.heuristics import HEURISTICS, LADDER, make_heuristic
 
