@@ -49,7 +49,8 @@ PAPER_TABLE_IV = {  # N -> (original NATU, improved NATU, improved's pairwise DR
     30: (0.513, 0.538, 69), 60: (0.484, 0.534, 79), 90: (0.443, 0.519, 92)}
 PAPER_SCALES = {30: "N30-M5", 60: "N60-M10", 90: "N90-M10"}
 #: Our variants of a paper method, shown beside it (not in the rank correlation).
-VARIANTS = {"dqn": ("dqn_mlp",), "ddpg": ("ddpg_mlp",), "lia_maddpg": ("lia_maddpg_paper",)}
+VARIANTS = {"dqn": ("dqn_mlp",), "ddpg": ("ddpg_mlp",),
+            "lia_maddpg": ("lia_maddpg_paper", "lia_maddpg_dagger")}
 
 
 def _mean_std(values: list[float], signed: bool = False) -> str:
