@@ -174,3 +174,13 @@ def test_yaml_trains_through_the_launcher(algo, tmp_path):
     assert read_metadata(result.model_path)["algo"] == algo
     loaded = ALGORITHMS[algo].cls.load(result.model_path)
     assert loaded.policy.centralized_value == ("lia" if algo == "lia_mappo" else "global")
+
+
+def test_normalized_observations_are_refused():
+    """MAPPO reads positions and task flags from the raw observations."""
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    with pytest.raises(ValueError, match="norm_obs=False"):
+        MAPPO("MlpPolicy", VecNormalize(tiny_env(), norm_obs=True))
+    model = MAPPO("MlpPolicy", VecNormalize(tiny_env(), norm_obs=False), **TINY)
+    assert model.swarm_metadata["algo"] == "mappo"

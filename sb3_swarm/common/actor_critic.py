@@ -36,7 +36,6 @@ class TargetActorCriticPolicy(BasePolicy):
         self.hidden, self.n_hidden, self.normalization = hidden, n_hidden, normalization
         self.actor_hidden = actor_hidden
         self.lia_alpha, self.lia_beta, self.min_distance = lia_alpha, lia_beta, min_distance
-        self.bind_distance = bind_distance
         self.view = ObservationView(max_tasks, obs_alpha, observation_space.shape[0], bind_distance)
 
     @abstractmethod
@@ -68,7 +67,7 @@ class TargetActorCriticPolicy(BasePolicy):
                     n_hidden=self.n_hidden, actor_hidden=self.actor_hidden,
                     normalization=self.normalization, lia_alpha=self.lia_alpha,
                     lia_beta=self.lia_beta, min_distance=self.min_distance,
-                    bind_distance=self.bind_distance,
+                    bind_distance=self.view.bind_distance,
                     lr_schedule=self._dummy_schedule, optimizer_class=self.optimizer_class,
                     optimizer_kwargs=self.optimizer_kwargs)
         return data

@@ -22,9 +22,10 @@ class SwarmLoadMixin:
     def _swarm_config_of(cls, env) -> SwarmConfig:
         raise NotImplementedError
 
-    def _bind_swarm_metadata(self, algo_name: str) -> SwarmConfig | None:
+    def _bind_swarm_metadata(self) -> SwarmConfig | None:
         """In ``_setup_model``: check the env against a loaded model's metadata, or write the
-        metadata of a new model; set ``n_robots``. Returns the env's config (``None`` without env)."""
+        metadata of a new model (``algo_name``); set ``n_robots`` and ``bind_distance``.
+        Returns the env's config (``None`` without env)."""
         saved = getattr(self, "swarm_metadata", None)
         if self.env is None:
             if saved is None:
@@ -35,9 +36,15 @@ class SwarmLoadMixin:
         if saved is not None:
             check_compatible(saved, config)
         else:
-            self.swarm_metadata = make_metadata(algo_name, config)
+            self.swarm_metadata = make_metadata(self.algo_name, config)
         self.n_robots = config.n_robots
         return config
+
+    def _observation_kwargs(self) -> dict[str, Any]:
+        """The policy kwargs that describe the observations: the model's ``max_tasks`` and
+        ``alpha`` (its metadata) and the bound env's binding distance."""
+        return {"max_tasks": self.swarm_metadata["max_tasks"], "obs_alpha": self.swarm_metadata["alpha"],
+                "bind_distance": self.bind_distance}
 
     @classmethod
     def load(cls, path, env=None, device: th.device | str = "auto",

@@ -131,7 +131,9 @@ def plot_learning_curve(evaluations: dict[str, np.ndarray], path: str | Path,
 
 
 def _load_evaluations(run_dir: Path) -> dict[str, np.ndarray]:
-    path = run_dir / "evaluations.npz"
+    from sb3_swarm.common.runs import EVALUATIONS_FILE
+
+    path = run_dir / EVALUATIONS_FILE
     if not path.is_file():
         return {}
     with np.load(path) as data:

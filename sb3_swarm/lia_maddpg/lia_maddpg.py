@@ -169,14 +169,12 @@ class LIA_MADDPG(SwarmLoadMixin, JointReplayMixin, OffPolicyAlgorithm):
 
     # ------------------------------------------------------------------ setup
     def _setup_model(self) -> None:
-        config = self._bind_swarm_metadata(self.algo_name)
+        config = self._bind_swarm_metadata()
         trained = self.swarm_metadata["trained_n_robots"]
         if config is not None and self.critic_input == "joint" and trained != config.n_robots:
             raise ModelMismatchError(f"a joint-critic (MADDPG) model is built for n_robots="
                                      f"{trained}; the env has {config.n_robots}")
-        max_tasks, obs_alpha = self.swarm_metadata["max_tasks"], self.swarm_metadata["alpha"]
-        self.policy_kwargs = {**self.policy_kwargs, "max_tasks": max_tasks,
-                              "obs_alpha": obs_alpha, "bind_distance": self.bind_distance,
+        self.policy_kwargs = {**self.policy_kwargs, **self._observation_kwargs(),
                               "actor_learning_rate": self.actor_learning_rate,
                               "critic_input": self.critic_input, "lia_alpha": self.lia_alpha,
                               "lia_beta": self.lia_beta,

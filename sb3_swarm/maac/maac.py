@@ -134,10 +134,8 @@ class MAAC(SwarmLoadMixin, JointReplayMixin, OffPolicyAlgorithm):
 
     # ------------------------------------------------------------------ setup
     def _setup_model(self) -> None:
-        self._bind_swarm_metadata(self.algo_name)
-        self.policy_kwargs = {**self.policy_kwargs, "max_tasks": self.swarm_metadata["max_tasks"],
-                              "obs_alpha": self.swarm_metadata["alpha"],
-                              "bind_distance": self.bind_distance,
+        self._bind_swarm_metadata()
+        self.policy_kwargs = {**self.policy_kwargs, **self._observation_kwargs(),
                               "actor_learning_rate": self.actor_learning_rate,
                               "attention": self.attention, "attention_heads": self.attention_heads,
                               "lia_alpha": self.lia_alpha, "lia_beta": self.lia_beta}

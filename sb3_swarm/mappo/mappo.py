@@ -28,8 +28,7 @@ from stable_baselines3.common.vec_env import VecEnv, unwrap_vec_normalize
 
 from sb3_swarm.common.env_config import swarm_config_of
 from sb3_swarm.common.loading import SwarmLoadMixin
-from sb3_swarm.common.metadata import check_compatible, make_metadata
-from sb3_swarm.common.observation import bind_distance_of
+from sb3_swarm.common.metadata import check_compatible
 from sb3_swarm.envs.config import SwarmConfig
 from sb3_swarm.mappo.policies import CENTRALIZED_VALUES, MAPPOPolicy, context_size
 
@@ -225,30 +224,10 @@ class MAPPO(SwarmLoadMixin, PPO):
             self._setup_model()
 
     # ------------------------------------------------------------------ setup
-    def _check_env(self, env: VecEnv) -> SwarmConfig:
-        config = swarm_config_of(env, type(self).__name__, "discrete")
-        normalizer = unwrap_vec_normalize(env)
-        if normalizer is not None and getattr(normalizer, "norm_obs", False):
-            raise ValueError(f"{type(self).__name__} reads positions and task flags from the raw "
-                             "observations: use VecNormalize(norm_obs=False) (reward "
-                             "normalisation is fine)")
-        saved = getattr(self, "swarm_metadata", None)
-        if saved is not None:
-            check_compatible(saved, config)
-        return config
-
     def _setup_model(self) -> None:
-        if self.env is not None:
-            config = self._check_env(self.env)
-            if getattr(self, "swarm_metadata", None) is None:
-                self.swarm_metadata = make_metadata(self.algo_name, config)
-            self.n_robots = config.n_robots
-            self.bind_distance = bind_distance_of(config)
-        elif getattr(self, "swarm_metadata", None) is None:
-            raise ValueError(f"{type(self).__name__} needs a swarm env to build its model")
-        max_tasks, obs_alpha = self.swarm_metadata["max_tasks"], self.swarm_metadata["alpha"]
-        self.policy_kwargs = {**self.policy_kwargs, "max_tasks": max_tasks, "obs_alpha": obs_alpha,
-                              "bind_distance": self.bind_distance,
+        self._bind_swarm_metadata()
+        max_tasks = self.swarm_metadata["max_tasks"]
+        self.policy_kwargs = {**self.policy_kwargs, **self._observation_kwargs(),
                               "centralized_value": self.centralized_value,
                               "lia_alpha": self.lia_alpha, "lia_beta": self.lia_beta,
                               "value_norm_beta": self.value_norm_beta}
@@ -259,12 +238,18 @@ class MAPPO(SwarmLoadMixin, PPO):
 
     def set_env(self, env: GymEnv, force_reset: bool = True) -> None:
         """Set a new env (same number of sub-envs); refuses one the model does not fit."""
-        config = self._check_env(self._wrap_env(env, self.verbose))
+        config = self._swarm_config_of(self._wrap_env(env, self.verbose))
+        check_compatible(self.swarm_metadata, config)
         super().set_env(env, force_reset=force_reset)
         self.n_robots = config.n_robots
 
     @classmethod
     def _swarm_config_of(cls, env) -> SwarmConfig:
+        normalizer = unwrap_vec_normalize(env) if isinstance(env, VecEnv) else None
+        if normalizer is not None and getattr(normalizer, "norm_obs", False):
+            raise ValueError(f"{cls.__name__} reads positions and task flags from the raw "
+                             "observations: use VecNormalize(norm_obs=False) (reward "
+                             "normalisation is fine)")
         return swarm_config_of(env, cls.__name__, "discrete")
 
     # ------------------------------------------------------------------ rollouts

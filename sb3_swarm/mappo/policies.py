@@ -151,7 +151,7 @@ class MAPPOPolicy(BasePolicy):
         self.hidden, self.n_hidden, self.actor_hidden = hidden, n_hidden, actor_hidden
         self.actor_arch, self.normalization = actor_arch, normalization
         self.lia_alpha, self.lia_beta, self.min_distance = lia_alpha, lia_beta, min_distance
-        self.value_norm_beta, self.bind_distance = value_norm_beta, bind_distance
+        self.value_norm_beta = value_norm_beta
         self.view = ObservationView(max_tasks, obs_alpha, observation_space.shape[0], bind_distance)
         obs_dim = observation_space.shape[0]
         width = actor_hidden or (64 if actor_arch != "mlp" else hidden)
@@ -170,7 +170,7 @@ class MAPPOPolicy(BasePolicy):
                     actor_arch=self.actor_arch, normalization=self.normalization,
                     lia_alpha=self.lia_alpha, lia_beta=self.lia_beta,
                     min_distance=self.min_distance, value_norm_beta=self.value_norm_beta,
-                    bind_distance=self.bind_distance,
+                    bind_distance=self.view.bind_distance,
                     lr_schedule=self._dummy_schedule, optimizer_class=self.optimizer_class,
                     optimizer_kwargs=self.optimizer_kwargs)
         return data

@@ -140,7 +140,7 @@ class QMIXPolicy(BasePolicy):
         self.hidden, self.n_hidden, self.q_arch = hidden, n_hidden, q_arch
         self.normalization = normalization
         self.state_embed, self.mixing_embed = state_embed, mixing_embed
-        self.hypernet_embed, self.bind_distance = hypernet_embed, bind_distance
+        self.hypernet_embed = hypernet_embed
         self.view = ObservationView(max_tasks, obs_alpha, observation_space.shape[0], bind_distance)
         self.obs_dim = observation_space.shape[0]
         self.q_net, self.q_net_target = self._make_q_net(), self._make_q_net()
@@ -172,7 +172,7 @@ class QMIXPolicy(BasePolicy):
         data.update(max_tasks=self.max_tasks, obs_alpha=self.obs_alpha, hidden=self.hidden,
                     n_hidden=self.n_hidden, q_arch=self.q_arch, normalization=self.normalization,
                     state_embed=self.state_embed, mixing_embed=self.mixing_embed,
-                    hypernet_embed=self.hypernet_embed, bind_distance=self.bind_distance,
+                    hypernet_embed=self.hypernet_embed, bind_distance=self.view.bind_distance,
                     lr_schedule=self._dummy_schedule,
                     optimizer_class=self.optimizer_class, optimizer_kwargs=self.optimizer_kwargs)
         return data

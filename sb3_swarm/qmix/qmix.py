@@ -129,10 +129,8 @@ class QMIX(SwarmLoadMixin, JointReplayMixin, OffPolicyAlgorithm):
 
     # ------------------------------------------------------------------ setup
     def _setup_model(self) -> None:
-        self._bind_swarm_metadata(self.algo_name)
-        self.policy_kwargs = {**self.policy_kwargs, "max_tasks": self.swarm_metadata["max_tasks"],
-                              "obs_alpha": self.swarm_metadata["alpha"],
-                              "bind_distance": self.bind_distance}
+        self._bind_swarm_metadata()
+        self.policy_kwargs = {**self.policy_kwargs, **self._observation_kwargs()}
         self.replay_buffer_kwargs = {"n_robots": self.n_robots, "n_steps": self.n_steps,
                                      "gamma": self.gamma}
         with warnings.catch_warnings():
