@@ -33,8 +33,7 @@ def fixed_batch_td(model, data):
         obs = data.observations
         actions = model._effective_actions(obs, data.actions)
         target = model._target_q(data, actions)
-        context = model.critic.context(obs, actions, model.critic.geometry(obs))
-        q = model.critic(obs, F.one_hot(actions, model.view.max_tasks).float(), context)
+        q = model.critic(obs, actions)
         free = model.view.free(obs).float()
         return float(((q - target).pow(2) * free).sum() / free.sum())
 
@@ -55,9 +54,9 @@ def test_commit_bootstrap_expected_actor_update_and_bad_options():
     data = commit.replay_buffer.sample(8)
     stored = commit._effective_actions(data.observations, data.actions)
     seen = []
-    original = commit.critic_target.context
-    commit.critic_target.context = lambda obs, actions, *args: seen.append(actions) or \
-        original(obs, actions, *args)
+    original = commit.critic_target.encode
+    commit.critic_target.encode = lambda obs, actions, *args, **kwargs: seen.append(actions) or \
+        original(obs, actions, *args, **kwargs)
     commit._target_q(data, stored)
     assert th.equal(seen[0], stored), "commit: the next step keeps the same task choices"
     expected = filled_model(actor_update="expected", gumbel_temperature=0.3)
@@ -88,10 +87,7 @@ def test_actor_update_climbs_the_critic(actor_update):
         """(B, N) Q of robot i on rows[i], the others on their stored tasks."""
         rows = th.where(free > 0, rows, stored)
         with th.no_grad():
-            context = model.critic.context(obs, stored, model.critic.geometry(obs), rows,
-                                           F.one_hot(rows, t).float())
-            q = model.critic(obs, F.one_hot(rows, t).float(), context)
-        return q
+            return model.critic.score(model.critic.encode(obs, stored), rows[..., None])[..., 0]
 
     def gap():
         every = th.stack([q_of(th.full_like(stored, task)) for task in range(t)], -1)
@@ -129,8 +125,7 @@ def critic_q(critic, obs, actions):
     """(N,) Q of every robot of one swarm step with ``actions``."""
     actions = th.as_tensor([actions])
     with th.no_grad():
-        context = critic.context(obs, actions, critic.geometry(obs))
-        return critic(obs, F.one_hot(actions, critic.view.max_tasks).float(), context)[0]
+        return critic(obs, actions)[0]
 
 
 def swarm_step_critic(critic_input, **options):
@@ -169,10 +164,8 @@ def test_actor_update_replaces_only_robot_is_action():
     critic, obs = swarm_step_critic("lia")
     stored = th.as_tensor([ACTIONS])
     rows = th.full_like(stored, 2)  # every robot evaluated on task 2, the far robots' task
-    row_onehot = F.one_hot(rows, 3).float()
     with th.no_grad():
-        context = critic.context(obs, stored, critic.geometry(obs), rows, row_onehot)
-        q_rows = critic(obs, row_onehot, context)[0]
+        q_rows = critic.score(critic.encode(obs, stored), rows[..., None])[0, :, 0]
     swapped = list(ACTIONS)
     swapped[0] = 2
     assert th.allclose(q_rows[0], critic_q(critic, obs, swapped)[0])
@@ -224,8 +217,7 @@ def test_critic_options_shape_the_inputs_and_old_models_keep_theirs(tmp_path):
     with th.no_grad():
         for critic in (project.critic, old.critic):
             critic.train(False)
-        q = [c(obs, F.one_hot(actions, 3).float(), c.context(obs, actions, c.geometry(obs)))
-             for c in (project.critic, old.critic)]
+        q = [c(obs, actions) for c in (project.critic, old.critic)]
     assert th.equal(*q), "an old zip's critic computes what it did"
 
 
@@ -257,9 +249,14 @@ def test_critic_target_uses_the_next_steps_related_sets():
     model = filled_model()
     data = model.replay_buffer.sample(16)
     seen = []
-    original = model.critic_target.context
-    model.critic_target.context = lambda obs, actions, geometry: seen.append((obs, actions, geometry)) \
-        or original(obs, actions, geometry)
+    original = model.critic_target.encode
+
+    def encode(obs, actions, *args, **kwargs):
+        batch = original(obs, actions, *args, **kwargs)
+        seen.append((obs, actions, batch.geometry))
+        return batch
+
+    model.critic_target.encode = encode
     actions = model._effective_actions(data.observations, data.actions)
     target = model._target_q(data, actions)
     obs, next_actions, geometry = seen[0]
@@ -405,14 +402,74 @@ def test_expected_update_adds_the_entropy_bonus():
     data = model.replay_buffer.sample(8)
     obs = data.observations
     actions = model._effective_actions(obs, data.actions)
-    geometry, free = model.critic.geometry(obs), model.view.free(obs).float()
+    free = model.view.free(obs)
     with th.no_grad():
-        logits = model.actor.logits(obs)
+        logits = model.actor.logits(obs[free])
+        batch = model.critic.encode(obs, actions)
         model.entropy_coefficient = 0.0
-        plain = model._expected_q(obs, logits, actions, geometry, free)
+        plain = model._expected_q(batch, logits, free)
         model.entropy_coefficient = 0.5
-        bonus = model._expected_q(obs, logits, actions, geometry, free)
+        bonus = model._expected_q(batch, logits, free)
     probs = th.softmax(logits / 0.5, -1)
     entropy = -(probs * th.log(probs.clamp_min(1e-8))).sum(-1)
     assert entropy.min() > 0
     assert th.allclose(bonus - plain, 0.5 * entropy, atol=1e-5)
+
+
+def reference_q(critic, obs, stored, rows):
+    """(B, N) Q of robot i on ``rows[i]``, the others on ``stored``, the slow way: the critic's
+    network on its whole concatenated input, the context built robot by robot."""
+    from sb3_swarm.lia import aggregate, lia_weights, mean_weights, related_set
+
+    t, (batch, n) = critic.view.max_tasks, stored.shape
+    features = critic.features(obs)
+    values = th.cat([features, F.one_hot(stored, t).float()], -1)
+    parts = [features, F.one_hot(rows, t).float()]
+    if critic.task_features:
+        tasks = critic.view.per_task(obs)[..., 6:]
+        parts.append(tasks.gather(2, rows[..., None, None].expand(-1, -1, 1, tasks.shape[-1]))[:, :, 0])
+    if critic.critic_input == "lia":
+        distances = pairwise_distances(critic.view.positions(obs))
+        weights = lia_weights(distances, related_set(distances, stored, critic.lia_alpha, rows),
+                              critic.lia_beta, critic.min_distance)
+        parts.append(aggregate(weights, values))
+    elif critic.critic_input == "global_mean":
+        parts.append(aggregate(mean_weights(batch, n), values))
+    elif critic.critic_input == "joint":
+        embeddings = []
+        for robot in range(n):  # robot i's own action replaced in the joint input
+            joint = values.clone()
+            joint[:, robot, features.shape[-1]:] = F.one_hot(rows[:, robot], t).float()
+            embeddings.append(critic.joint_embed(joint.reshape(batch, -1)))
+        parts.append(th.stack(embeddings, 1))
+    if critic.use_competition:
+        distance = critic.view.task_distances(obs)  # (B, N, T)
+        theirs = distance.gather(2, rows[:, None, :].expand(-1, n, -1)).transpose(1, 2)  # [b, i, k]
+        mine = distance.gather(2, rows[..., None])
+        rivals = (rows[:, :, None] == stored[:, None, :]) & critic.view.free(obs)[:, None, :]
+        parts.append((rivals & (theirs < mine)).sum(-1, keepdim=True).float() / 10.0)
+    return critic.q_net(th.cat(parts, -1))[..., 0]
+
+
+@pytest.mark.parametrize("options", [
+    {}, {"critic_task_features": False, "critic_competition": False},
+    {"critic_input": "global_mean"}, {"critic_input": "joint"},
+    {"critic_input": "joint", "critic_competition": True}, {"critic_input": "none"}])
+def test_the_critic_sums_its_input_layer_as_the_whole_network_would(options):
+    """The critic computes its input layer as a sum of terms, the observation's once per batch
+    (LIACritic.score): every candidate's Q must be the network's on the concatenated input."""
+    model = filled_model(lia_alpha=2, **options)  # 2 of 5 others near: the related set depends on a_i
+    critic = model.critic.train(False)
+    th.manual_seed(1)
+    data = model.replay_buffer.sample(6)
+    obs, stored = data.observations, model._effective_actions(data.observations, data.actions)
+    assert (~model.view.free(obs)).any() and model.view.free(obs).any()
+    candidates = th.randint(0, model.view.max_tasks, (*stored.shape, 3))
+    with th.no_grad():
+        batch = critic.encode(obs, stored)
+        q = critic.score(batch, candidates)
+        want = th.stack([reference_q(critic, obs, stored, candidates[..., k]) for k in range(3)], -1)
+        assert th.allclose(q, want, atol=1e-5), (q - want).abs().max()
+        free = model.view.free(obs)
+        assert th.allclose(critic.score(batch, candidates, where=free), q[free], atol=1e-6)
+        assert th.allclose(critic(obs, stored), reference_q(critic, obs, stored, stored), atol=1e-5)

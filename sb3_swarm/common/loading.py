@@ -6,13 +6,15 @@ from typing import Any
 
 import torch as th
 
+from sb3_swarm.common.allocator import retain_freed_memory
 from sb3_swarm.common.metadata import check_compatible, check_model_file, make_metadata
 from sb3_swarm.common.observation import DEFAULT_BIND_DISTANCE, bind_distance_of
 from sb3_swarm.envs.config import SwarmConfig
 
 
 class SwarmLoadMixin:
-    """Put before the SB3 base class; subclasses give ``_swarm_config_of(env)``."""
+    """Put before the SB3 base class; subclasses give ``_swarm_config_of(env)``. Also sets the
+    C allocator to keep freed memory when training starts (:mod:`sb3_swarm.common.allocator`)."""
 
     #: The binding distance the networks' features use (observation units): the env's, set when
     #: an env is bound; a model loaded without env keeps its saved one (old zips: the default).
@@ -59,3 +61,7 @@ class SwarmLoadMixin:
             check_model_file(path, cls._swarm_config_of(env))
         return super().load(path, env=env, device=device, custom_objects=custom_objects,
                             print_system_info=print_system_info, force_reset=force_reset, **kwargs)
+
+    def _setup_learn(self, *args: Any, **kwargs: Any) -> Any:
+        retain_freed_memory()
+        return super()._setup_learn(*args, **kwargs)

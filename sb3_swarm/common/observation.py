@@ -74,16 +74,14 @@ class ObservationView:
             neigh = neigh.unflatten(-1, (self.alpha, width))
             heading = neigh[..., 4:4 + t]  # (..., alpha, T) previous-target one-hot
             share = heading.sum(-2)[..., None] / self.alpha
-            offset = tasks[..., None, :, 0:2] - neigh[..., :, None, 0:2]  # (..., alpha, T, 2)
-            their_distance = offset.pow(2).sum(-1).sqrt()
+            their_distance = th.hypot(tasks[..., None, :, 0] - neigh[..., :, None, 0],
+                                      tasks[..., None, :, 1] - neigh[..., :, None, 1])  # (..., alpha, T)
             mine = tasks[..., None, :, TASK_DISTANCE]
-            ahead = heading * (their_distance < mine) * (their_distance > self.bind_distance)
+            ahead = heading * ((their_distance < mine) & (their_distance > self.bind_distance))
             closer = ahead.sum(-2)[..., None] / self.alpha
         else:
             share = closer = th.zeros_like(is_target)
         return th.cat([self_block, tasks, is_target, share, closer], dim=-1)
-
-
 
     def neighbor_task(self, obs: th.Tensor) -> tuple[th.Tensor, th.Tensor]:
         """Every observed neighbour expressed relative to every task, for a set encoder.

@@ -41,11 +41,15 @@ class ResidualMLP(nn.Module):
         return norm(x)
 
     def forward(self, x: th.Tensor) -> th.Tensor:
-        h = th.relu(self._norm(0, self.inp(x)))
+        return self.after_input_layer(self.inp(x))
+
+    def after_input_layer(self, pre_activation: th.Tensor) -> th.Tensor:
+        """The network from the input layer's output on (a critic that sums the input layer's
+        terms itself, computing the action-independent ones once, starts here)."""
+        h = th.relu(self._norm(0, pre_activation))
         for index, layer in enumerate(self.layers, start=1):
             h = h + th.relu(self._norm(index, layer(h)))
         return self.out(h)
-
 
 
 class SwarmActor(nn.Module):
@@ -70,21 +74,21 @@ class SwarmActor(nn.Module):
             in_dim += 2 * self.neighbors.width
         self.net = ResidualMLP(in_dim, out_dim, hidden, n_hidden, normalization)
 
-    def logits(self, obs: th.Tensor) -> th.Tensor:
-        """(..., max_tasks) logits, ``-inf`` on padded task slots."""
-        if self.arch == "per_task":
-            raw = self.net(self.view.per_task(obs))[..., 0]
-        elif self.arch == "set":
-            raw = self.net(th.cat([self.view.per_task(obs), self.neighbors(obs)], -1))[..., 0]
-        else:
+    def logits(self, obs: th.Tensor, per_task: th.Tensor | None = None) -> th.Tensor:
+        """(..., max_tasks) logits, ``-inf`` on padded task slots; ``per_task``: the view's
+        :meth:`~ObservationView.per_task` of ``obs`` where the caller has it already."""
+        if self.arch == "mlp":
             raw = self.net(obs)
+        else:
+            per_task = self.view.per_task(obs) if per_task is None else per_task
+            if self.arch == "set":
+                per_task = th.cat([per_task, self.neighbors(obs)], -1)
+            raw = self.net(per_task)[..., 0]
         return raw.masked_fill(~self.view.valid_tasks(obs), float("-inf"))
 
     def forward(self, obs: th.Tensor) -> th.Tensor:
         """Scores in [-1, 1] (tanh of the logits; padded slots -1)."""
         return th.tanh(self.logits(obs))
-
-
 
 
 class NeighborSetEncoder(nn.Module):

@@ -19,7 +19,7 @@ def pairwise_distances(positions: th.Tensor) -> th.Tensor:
 def related_set(distances: th.Tensor, actions: th.Tensor, alpha: int,
                 row_actions: th.Tensor | None = None, nearest: th.Tensor | None = None) -> th.Tensor:
     """(B, N, N) bool mask of G_i: the alpha nearest robots of i plus every robot whose
-    effective action equals i's, self excluded.
+    effective action equals i's, self excluded; (B, N, K, N) for K candidate actions per robot.
 
     Parameters
     ----------
@@ -30,22 +30,24 @@ def related_set(distances: th.Tensor, actions: th.Tensor, alpha: int,
     alpha
         Number of nearest neighbours.
     row_actions
-        (B, N) the action robot i is evaluated with (row side); defaults to ``actions``.
-        The actor update replaces only robot i's action, so rows use the new actions and
-        columns the stored ones.
+        (B, N) or (B, N, K) the action(s) robot i is evaluated with (row side); defaults to
+        ``actions``. The actor update replaces only robot i's action, so rows use the new
+        actions and columns the stored ones.
     nearest
         :func:`nearest_robots` of ``distances`` when already computed (they depend on the
         positions only, so one batch needs them once however many actions it scores).
     """
     n = distances.shape[-1]
-    eye = th.eye(n, dtype=th.bool, device=distances.device)[None]
     row_actions = actions if row_actions is None else row_actions
-    same = (row_actions[:, :, None] == actions[:, None, :]) & ~eye
+    candidates = row_actions.dim() == 3
+    rows = row_actions if candidates else row_actions[..., None]
+    eye = th.eye(n, dtype=th.bool, device=distances.device)[None, :, None, :]
+    same = (rows[..., None] == actions[:, None, None, :]) & ~eye  # (B, N, K, N)
     nearest = nearest_robots(distances, alpha) if nearest is None else nearest
-    if nearest.shape[-1] == 0:
-        return same
-    near = th.zeros_like(same).scatter_(-1, nearest, True)
-    return near | same
+    if nearest.shape[-1] > 0:
+        near = th.zeros_like(distances, dtype=th.bool).scatter_(-1, nearest, True)
+        same = same | near[:, :, None, :]
+    return same if candidates else same[:, :, 0]
 
 
 def nearest_robots(distances: th.Tensor, alpha: int) -> th.Tensor:

@@ -22,7 +22,7 @@ from sb3_swarm.common.metadata import (
 )
 from sb3_swarm.common.torch_layers import SwarmActor
 from sb3_swarm.envs.config import SwarmConfig
-from sb3_swarm.lia_maddpg.policies import CRITIC_INPUTS, LIACritic, LIAPolicy
+from sb3_swarm.lia_maddpg.policies import CRITIC_INPUTS, CriticBatch, LIACritic, LIAPolicy
 
 SelfLIA_MADDPG = TypeVar("SelfLIA_MADDPG", bound="LIA_MADDPG")
 
@@ -225,27 +225,24 @@ class LIA_MADDPG(SwarmLoadMixin, JointReplayMixin, OffPolicyAlgorithm):
         choice = scores.masked_fill(~self.view.valid_tasks(obs), -float("inf")).argmax(-1)
         return th.where(self.view.free(obs), choice, self.view.own_target(obs))
 
-    def _gumbel_q(self, obs, logits, actions, actions_onehot, geometry, free) -> th.Tensor:
-        """Q of robot i's straight-through Gumbel-softmax action, the others' kept (MADDPG)."""
+    def _gumbel_q(self, batch: CriticBatch, logits: th.Tensor, free: th.Tensor) -> th.Tensor:
+        """(F,) Q of each free robot's straight-through Gumbel-softmax action (``logits``: the
+        free robots'), the others' kept (discrete MADDPG)."""
         own = F.gumbel_softmax(logits, tau=self.gumbel_temperature, hard=True)
-        row_actions = th.where(free > 0, own.argmax(-1), actions)
-        own_onehot = th.where(free[..., None] > 0, own, actions_onehot)
-        context = self.critic.context(obs, actions, geometry, row_actions, own_onehot)
-        return self.critic(obs, own_onehot, context)
+        index = free.nonzero(as_tuple=True)
+        rows = batch.actions.index_put(index, own.argmax(-1))
+        rows_onehot = batch.onehot.index_put(index, own)
+        return self.critic.score(batch, rows[..., None], rows_onehot[:, :, None], where=free)[:, 0]
 
-    def _expected_q(self, obs, logits, actions, geometry, free) -> th.Tensor:
-        """Expected advantage of robot i under softmax(logits / temperature) over every task,
-        each task's Q evaluated by the critic with the others' actions kept, plus a small
-        entropy bonus; the critic is not differentiated."""
+    def _expected_q(self, batch: CriticBatch, logits: th.Tensor, free: th.Tensor) -> th.Tensor:
+        """(F,) expected advantage of each free robot under softmax(logits / temperature) over
+        every task (``logits``: the free robots'), each task's Q scored by the critic with the
+        others' actions kept, plus a small entropy bonus; the critic is not differentiated."""
         n_tasks = logits.shape[-1]
         with th.no_grad():
-            values = []
-            for task in range(n_tasks):
-                row = th.where(free > 0, th.full_like(actions, task), actions)
-                row_onehot = F.one_hot(row, n_tasks).float()
-                context = self.critic.context(obs, actions, geometry, row, row_onehot)
-                values.append(self.critic(obs, row_onehot, context))
-            q_all = th.stack(values, -1).masked_fill(~th.isfinite(logits), 0.0)
+            every_task = th.arange(n_tasks, device=logits.device).expand(*free.shape, n_tasks)
+            rows = th.where(free[..., None], every_task, batch.actions[..., None])
+            q_all = self.critic.score(batch, rows, where=free).masked_fill(~th.isfinite(logits), 0.0)
             advantage = q_all - q_all.max(-1, keepdim=True).values
         probs = th.softmax(logits / self.gumbel_temperature, -1)
         entropy = -(probs * th.log(probs.clamp_min(1e-8))).sum(-1)
@@ -254,30 +251,37 @@ class LIA_MADDPG(SwarmLoadMixin, JointReplayMixin, OffPolicyAlgorithm):
     @th.no_grad()
     def _target_q(self, data: JointSamples, actions: th.Tensor) -> th.Tensor:
         """(B, N) Bellman targets (eq. 18-19): the target critic at the next step, its context
-        (related sets, eq. 14-16) recomputed from the next positions and the next actions."""
+        (related sets, eq. 14-16) recomputed from the next positions and the next actions;
+        the target actor and critic run for the robots still free there."""
         next_obs = data.next_observations
+        per_task = self.view.per_task(next_obs)
+        free = self.view.free(next_obs)
         if self.bootstrap == "commit":
             next_actions = actions
-        else:
-            next_actions = self._effective_actions(next_obs, self.actor_target(next_obs))
-        next_geometry = self.critic_target.geometry(next_obs)
-        next_context = self.critic_target.context(next_obs, next_actions, next_geometry)
-        next_onehot = F.one_hot(next_actions, self.view.max_tasks).float()
-        next_q = self.critic_target(next_obs, next_onehot, next_context)
+        else:  # _effective_actions, with the target actor run for the free robots only
+            choices = self.actor_target.logits(next_obs[free], per_task[free]).argmax(-1)
+            next_actions = self.view.own_target(next_obs).index_put(free.nonzero(as_tuple=True), choices)
+        batch = self.critic_target.encode(next_obs, next_actions, per_task=per_task)
         # a robot that binds earns nothing more: its own episode ends there
-        continues = self.view.free(next_obs).float() * (1.0 - data.terminated[:, None])
-        return data.rewards + data.discounts[:, None] * continues * next_q
+        continues = free & (data.terminated[:, None] == 0)
+        next_q = th.zeros_like(data.rewards).index_put(
+            continues.nonzero(as_tuple=True),
+            self.critic_target.score(batch, next_actions[..., None], where=continues)[:, 0])
+        return data.rewards + data.discounts[:, None] * next_q
 
-    def _actor_step(self, obs, actions, actions_onehot, geometry, free) -> float:
-        """One actor update through the critic (``actor_update``); returns the actor loss."""
-        logits = self.actor.logits(obs)
+    def _actor_step(self, obs: th.Tensor, actions: th.Tensor, per_task: th.Tensor,
+                    geometry, free: th.Tensor) -> float:
+        """One actor update through the critic (``actor_update``) on the free robots (whose
+        actions are their choices); returns the actor loss."""
+        logits = self.actor.logits(obs[free], per_task[free])
+        with th.no_grad():  # the critic after its step, without gradients of its own
+            batch = self.critic.encode(obs, actions, geometry, per_task)
         if self.actor_update == "expected":
-            actor_objective = self._expected_q(obs, logits, actions, geometry, free)
+            actor_objective = self._expected_q(batch, logits, free)
         else:
-            actor_objective = self._gumbel_q(obs, logits, actions, actions_onehot, geometry, free)
+            actor_objective = self._gumbel_q(batch, logits, free)
         finite_logits = logits.masked_fill(~th.isfinite(logits), 0.0)
-        actor_loss = -(actor_objective * free).sum() / free.sum().clamp_min(1.0) \
-            + self.logit_regularization * finite_logits.pow(2).mean()
+        actor_loss = -actor_objective.mean() + self.logit_regularization * finite_logits.pow(2).mean()
         self.actor.optimizer.zero_grad()
         actor_loss.backward()
         th.nn.utils.clip_grad_norm_(self.actor.parameters(), self.max_grad_norm)
@@ -285,42 +289,48 @@ class LIA_MADDPG(SwarmLoadMixin, JointReplayMixin, OffPolicyAlgorithm):
         return actor_loss.item()
 
     def train(self, gradient_steps: int, batch_size: int = 64) -> None:
-        """Algorithm 1: critic on the Bellman target of eq. 18, actor through the critic."""
+        """Algorithm 1: critic on the Bellman target of eq. 18, actor through the critic; every
+        loss is over the robots free at the sampled step (a bound robot's episode is over)."""
         self.policy.set_training_mode(True)
         self._update_learning_rate([self.critic.optimizer])
         critic_losses, actor_losses, q_values = [], [], []
         for _ in range(gradient_steps):
             self._n_updates += 1
             data: JointSamples = self.replay_buffer.sample(batch_size)
-            obs, t = data.observations, self.view.max_tasks
-            free = self.view.free(obs).float()
+            obs = data.observations
+            free = self.view.free(obs)
+            if not free.any():
+                continue
             actions = self._effective_actions(obs, data.actions)
-            actions_onehot = F.one_hot(actions, t).float()
-            target_q = self._target_q(data, actions)
+            target_q = self._target_q(data, actions)[free]
+            per_task = self.view.per_task(obs)
             geometry = self.critic.geometry(obs)
-            context = self.critic.context(obs, actions, geometry)
-            q = self.critic(obs, actions_onehot, context)
+            batch = self.critic.encode(obs, actions, geometry, per_task)
+            q = self.critic.score(batch, actions[..., None], where=free)[:, 0]
             td = q - target_q
-            weights = data.weights[:, None] * free
-            critic_loss = (weights * td.pow(2)).sum() / free.sum().clamp_min(1.0)
+            weights = data.weights[:, None].expand_as(free)[free]
+            critic_loss = (weights * td.pow(2)).mean()
             self.critic.optimizer.zero_grad()
             critic_loss.backward()
             th.nn.utils.clip_grad_norm_(self.critic.parameters(), self.max_grad_norm)
             self.critic.optimizer.step()
             critic_losses.append(critic_loss.item())
-            q_values.append((q * free).sum().item() / max(free.sum().item(), 1.0))
+            q_values.append(q.mean().item())
             if self.prioritized_replay:
-                step_td = (td.abs() * free).sum(1) / free.sum(1).clamp_min(1.0)
-                self.replay_buffer.update_priorities(data.indices, step_td.detach().cpu().numpy())
+                step = free.nonzero(as_tuple=True)[0]
+                step_td = th.zeros(len(obs), device=td.device).index_add_(0, step, td.detach().abs())
+                step_td = step_td / free.sum(1).clamp_min(1)
+                self.replay_buffer.update_priorities(data.indices, step_td.cpu().numpy())
 
             if self.num_timesteps >= self.actor_learning_starts:
-                actor_losses.append(self._actor_step(obs, actions, actions_onehot, geometry, free))
+                actor_losses.append(self._actor_step(obs, actions, per_task, geometry, free))
             polyak_update(self.critic.parameters(), self.critic_target.parameters(), self.tau)
             polyak_update(self.actor.parameters(), self.actor_target.parameters(), self.tau)
 
         self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
-        self.logger.record("train/critic_loss", float(np.mean(critic_losses)))
-        self.logger.record("train/q_value", float(np.mean(q_values)))
+        if critic_losses:
+            self.logger.record("train/critic_loss", float(np.mean(critic_losses)))
+            self.logger.record("train/q_value", float(np.mean(q_values)))
         if actor_losses:
             self.logger.record("train/actor_loss", float(np.mean(actor_losses)))
 

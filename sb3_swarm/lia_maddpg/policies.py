@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 from typing import Any, NamedTuple
 
 import torch as th
@@ -23,6 +24,8 @@ from sb3_swarm.lia import (
 
 CRITIC_INPUTS = ("lia", "global_mean", "joint", "none")
 COMPETITION_SCALE = 10.0
+#: Rows of candidate actions scored at once without gradients (about 2 MB of activations).
+SCORE_ROWS = 4096
 
 
 class Geometry(NamedTuple):
@@ -30,6 +33,25 @@ class Geometry(NamedTuple):
 
     distances: th.Tensor  # (B, N, N)
     nearest: th.Tensor  # (B, N, lia_alpha) indices, nearest first
+
+
+class CriticBatch(NamedTuple):
+    """What the critic computes once per batch of swarm steps and its stored actions, however
+    many actions of robot i it then scores (:meth:`LIACritic.encode`, :meth:`LIACritic.score`).
+
+    The critic's input layer is linear in the concatenation of its inputs, so its output is a
+    sum of one term per input: the observation's term is computed once per batch, the action's
+    and its task features' once per scored action, and the aggregates' term through the
+    aggregated robots' projected values (eq. 14-15 commute with the layer).
+    """
+
+    actions: th.Tensor  # (B, N) stored effective actions
+    onehot: th.Tensor  # (B, N, T) of them
+    base: th.Tensor  # (B, N, H) the observation's term plus the bias
+    task_features: th.Tensor | None  # (B, N, T, C) what the critic reads of each task
+    projected: th.Tensor | None  # (B, N, H) each robot's aggregated values, projected
+    geometry: Geometry | None
+    ahead: th.Tensor | None  # (B, N, T) competition on every task
 
 
 class LIACritic(nn.Module):
@@ -40,7 +62,9 @@ class LIACritic(nn.Module):
     robot's observation and action, for a fixed ``n_robots``), ``"none"`` (independent).
     ``critic_obs="full"`` feeds it (and aggregates) whole observations, as the paper;
     ``"compact"`` only each robot's self block (position, speed, heading, free flag), which
-    learns faster. With both extra inputs off it is the paper's G(o_i, a_i, phi_i(o), phi_i(a)).
+    learns faster. With both extra inputs off it is the paper's G(o_i, a_i, phi_i(o), phi_i(a)),
+    one network on ``[o_i, a_i, task features of a_i, phi_i(o), phi_i(a), competition]``,
+    evaluated as :class:`CriticBatch` says.
 
     Parameters
     ----------
@@ -81,12 +105,20 @@ class LIACritic(nn.Module):
         else:
             context_dim = 0
         chosen_dim = view.per_task_input - 6 if self.task_features else 0
-        self.q_net = ResidualMLP(obs_dim + t + chosen_dim + context_dim + int(competition), 1,
-                                 hidden, n_hidden, normalization)
+        # the input layer's column blocks, in the order of the concatenated input
+        widths = {"obs": obs_dim, "action": t, "chosen": chosen_dim, "context": context_dim,
+                  "competition": int(competition)}
+        starts = [0, *itertools.accumulate(widths.values())]
+        self.columns = {name: slice(a, b) for name, a, b in zip(widths, starts, starts[1:])}
+        self.q_net = ResidualMLP(starts[-1], 1, hidden, n_hidden, normalization)
 
     def features(self, obs: th.Tensor) -> th.Tensor:
         """What the critic reads of a robot's observation (``critic_obs``)."""
         return obs if self.critic_obs == "full" else obs[..., 0:6]
+
+    def _weight(self, name: str) -> th.Tensor:
+        """(H, width) the input layer's columns of one input."""
+        return self.q_net.inp.weight[:, self.columns[name]]
 
     def geometry(self, obs: th.Tensor) -> Geometry | None:
         """Distances and nearest robots of a batch of swarm steps (B, N, obs_dim), computed once
@@ -96,83 +128,125 @@ class LIACritic(nn.Module):
         distances = pairwise_distances(self.view.positions(obs))
         return Geometry(distances, nearest_robots(distances, self.lia_alpha))
 
-    def context(self, obs: th.Tensor, actions: th.Tensor, geometry: Geometry | None,
-                row_actions: th.Tensor | None = None,
-                row_onehot: th.Tensor | None = None) -> th.Tensor | None:
-        """(B, N, C) context of every robot from the joint swarm data.
-
-        Parameters
-        ----------
-        obs
-            (B, N, obs_dim) observations.
-        actions
-            (B, N) effective (stored) task index of every robot.
-        geometry
-            From :meth:`geometry`.
-        row_actions, row_onehot
-            Robot i's own replacement action (index and differentiable one-hot), for the
-            actor update; the others keep ``actions``.
-        """
-        if self.critic_input == "none":
-            return None
-        parts = [self.aggregates(obs, actions, geometry, row_actions, row_onehot)]
-        if self.use_competition:
-            parts.append(self.competition(obs, actions, row_actions))
-        return th.cat(parts, dim=-1)
-
-    def aggregates(self, obs: th.Tensor, actions: th.Tensor, geometry: Geometry | None,
-                   row_actions: th.Tensor | None = None,
-                   row_onehot: th.Tensor | None = None) -> th.Tensor:
-        """(B, N, C) phi_i(o), phi_i(a): eq. 14-16 over the related set (``"lia"``), the mean of
-        all others (``"global_mean"``) or the joint embedding (``"joint"``); arguments as
-        :meth:`context`."""
-        t = self.view.max_tasks
+    def encode(self, obs: th.Tensor, actions: th.Tensor, geometry: Geometry | None = None,
+               per_task: th.Tensor | None = None) -> CriticBatch:
+        """The action-independent part of the critic on (B, N, obs_dim) observations whose
+        robots act on ``actions`` (B, N) (``geometry``: :meth:`geometry` of ``obs``, computed
+        here if not given; ``per_task``: the view's per-task features of ``obs``, likewise)."""
+        t, hidden = self.view.max_tasks, self.q_net.inp.out_features
+        features = self.features(obs)
         onehot = nn.functional.one_hot(actions, t).to(obs.dtype)
+        task_features = None
+        if self.task_features:
+            per_task = self.view.per_task(obs) if per_task is None else per_task
+            task_features = per_task[..., 6:]
+        projected = None
+        if self.critic_input in ("lia", "global_mean"):
+            # the observation's term and the aggregated values' observation part in one product
+            context = self._weight("context")
+            width = features.shape[-1]
+            both = features @ th.cat([self._weight("obs"), context[:, :width]]).T
+            base, projected = both[..., :hidden], both[..., hidden:]
+            projected = projected + nn.functional.embedding(actions, context[:, width:].T)
+            if self.critic_input == "lia" and geometry is None:
+                geometry = self.geometry(obs)
+        else:
+            base = features @ self._weight("obs").T
+        base = base + self.q_net.inp.bias
         if self.critic_input == "joint":
             batch, n = actions.shape
             if n != self.n_robots:
                 raise ValueError(f"joint critic built for {self.n_robots} robots, got {n}")
-            features = self.features(obs)
             joint = th.cat([features, onehot], dim=-1).reshape(batch, -1)
-            embedding = self.joint_embed(joint)[:, None, :].expand(batch, n, -1)
-            if row_onehot is None:
-                return embedding
-            width = features.shape[-1]
-            weight = self.joint_embed.weight.view(-1, n, width + t)[:, :, width:]
-            delta = th.einsum("hnt,bnt->bnh", weight, row_onehot - onehot)
-            return embedding + delta
-        values = th.cat([self.features(obs), onehot], dim=-1)
+            base = base + (self.joint_embed(joint) @ self._weight("context").T)[:, None, :]
+        ahead = self.competition(obs, actions) if self.use_competition else None
+        return CriticBatch(actions, onehot, base, task_features, projected, geometry, ahead)
+
+    def score(self, batch: CriticBatch, rows: th.Tensor, rows_onehot: th.Tensor | None = None,
+              where: th.Tensor | None = None) -> th.Tensor:
+        """(B, N, K) Q of robot i taking each of its K candidate actions ``rows`` (B, N, K), the
+        others keeping their stored actions (discrete MADDPG): the related set, the joint
+        embedding and the competition follow robot i's candidate.
+
+        Parameters
+        ----------
+        rows_onehot
+            (B, N, K, T) a differentiable (straight-through) one-hot of ``rows`` for the actor
+            update; the Q is then differentiable in it.
+        where
+            (B, N) bool: score only these robots; the result is then (F, K) in their order.
+        """
+        context = self._context_term(batch, rows, rows_onehot)
+        base, task_features, ahead = batch.base, batch.task_features, batch.ahead
+        if where is not None:
+            rows, base = rows[where], base[where]
+            context = None if context is None else context[where]
+            rows_onehot = None if rows_onehot is None else rows_onehot[where]
+            task_features = None if task_features is None else task_features[where]
+            ahead = None if ahead is None else ahead[where]
+        # the terms of robot i's own candidate (its one-hot, its task's features, its
+        # competition) in one product with their columns of the input layer
+        own = [nn.functional.one_hot(rows, self.view.max_tasks).to(base.dtype)
+               if rows_onehot is None else rows_onehot]
+        columns = [self._weight("action")]
+        if task_features is not None:
+            if rows_onehot is None:
+                index = rows[..., None].expand(*rows.shape, task_features.shape[-1])
+                own.append(task_features.gather(-2, index))
+            else:
+                own.append(rows_onehot @ task_features)
+            columns.append(self._weight("chosen"))
+        if ahead is not None:
+            own.append(ahead.gather(-1, rows)[..., None])
+            columns.append(self._weight("competition"))
+        fixed = base[..., None, :] if context is None else context + base[..., None, :]
+        fixed = fixed.expand(*rows.shape, -1).reshape(-1, fixed.shape[-1])
+        own_input = th.cat(own, -1)
+        pre = th.addmm(fixed, own_input.reshape(-1, own_input.shape[-1]), th.cat(columns, 1).T)
+        pre = pre.view(*rows.shape, pre.shape[-1])
+        if th.is_grad_enabled():
+            return self.q_net.after_input_layer(pre)[..., 0]
+        # without gradients, in slices that stay in the CPU's cache
+        flat = pre.reshape(-1, pre.shape[-1])
+        q = th.cat([self.q_net.after_input_layer(part) for part in flat.split(SCORE_ROWS)])
+        return q.view(rows.shape)
+
+    def _context_term(self, batch: CriticBatch, rows: th.Tensor,
+                      rows_onehot: th.Tensor | None) -> th.Tensor | None:
+        """(B, N, K, H) the input layer's term of the context (eq. 14-16, the mean of the others,
+        or the joint embedding's change) for each candidate; ``None`` without context."""
+        if self.critic_input == "lia":
+            distances = batch.geometry.distances
+            mask = related_set(distances, batch.actions, self.lia_alpha, rows, batch.geometry.nearest)
+            weights = lia_weights(distances[:, :, None, :], mask, self.lia_beta, self.min_distance)
+            return aggregate(weights.flatten(1, 2), batch.projected).unflatten(1, rows.shape[1:])
         if self.critic_input == "global_mean":
-            weights = mean_weights(obs.shape[0], obs.shape[1], obs.device)
-        else:
-            mask = related_set(geometry.distances, actions, self.lia_alpha, row_actions,
-                               geometry.nearest)
-            weights = lia_weights(geometry.distances, mask, self.lia_beta, self.min_distance)
-        return aggregate(weights, values)
+            batch_size, n = batch.projected.shape[:2]
+            weights = mean_weights(batch_size, n, batch.projected.device)
+            return aggregate(weights, batch.projected)[:, :, None, :].expand(*rows.shape, -1)
+        if self.critic_input == "joint":
+            t = self.view.max_tasks
+            onehot = nn.functional.one_hot(rows, t).to(batch.onehot.dtype) if rows_onehot is None \
+                else rows_onehot
+            width = self.columns["obs"].stop
+            embed = self.joint_embed.weight.view(-1, self.n_robots, width + t)
+            per_robot = th.einsum("he,ent->nth", self._weight("context"), embed[:, :, width:])
+            return th.einsum("bnkt,nth->bnkh", onehot - batch.onehot[:, :, None, :], per_robot)
+        return None
 
-    def competition(self, obs: th.Tensor, actions: th.Tensor,
-                    row_actions: th.Tensor | None = None) -> th.Tensor:
-        """(B, N, 1): free robots of the related set that act on i's task and are closer to
-        it than i (they bind first and use its capacity), over ``COMPETITION_SCALE``."""
-        row_actions = actions if row_actions is None else row_actions
-        task_distance = self.view.task_distances(obs)  # (B, N, T)
-        index = row_actions[:, None, :].expand(-1, obs.shape[1], -1)  # [b, k, i] = a_i
-        theirs = task_distance.gather(-1, index).transpose(1, 2)  # [b, i, k] = d(k, a_i)
-        mine = task_distance.gather(-1, row_actions[..., None])  # [b, i, 1]
-        same = row_actions[:, :, None] == actions[:, None, :]
-        free = self.view.free(obs)[:, None, :]
-        ahead = same & free & (theirs < mine)
-        return ahead.sum(-1, keepdim=True).to(obs.dtype) / COMPETITION_SCALE
+    def competition(self, obs: th.Tensor, actions: th.Tensor) -> th.Tensor:
+        """(B, N, T): for robot i and each task j, the free robots acting on j that are closer
+        to it than i (they bind first and use its capacity), over ``COMPETITION_SCALE``."""
+        task_distance = self.view.task_distances(obs).transpose(1, 2)  # (B, T, N)
+        rivals = (actions[:, None, :] == th.arange(self.view.max_tasks, device=obs.device)[:, None]) \
+            & self.view.free(obs)[:, None, :]  # [b, j, k]: free robot k acts on task j
+        ranked = task_distance.masked_fill(~rivals, float("inf")).sort(-1).values.contiguous()
+        ahead = th.searchsorted(ranked, task_distance.contiguous())  # rivals strictly closer
+        return ahead.transpose(1, 2).to(obs.dtype) / COMPETITION_SCALE
 
-    def forward(self, obs: th.Tensor, action_onehot: th.Tensor,
-                context: th.Tensor | None) -> th.Tensor:
-        """(B, N) Q-values of robot i taking ``action_onehot`` (one-hot or straight-through)."""
-        parts = [self.features(obs), action_onehot]
-        if self.task_features:
-            parts.append((self.view.per_task(obs)[..., 6:] * action_onehot[..., None]).sum(-2))
-        if context is not None:
-            parts.append(context)
-        return self.q_net(th.cat(parts, dim=-1))[..., 0]
+    def forward(self, obs: th.Tensor, actions: th.Tensor) -> th.Tensor:
+        """(B, N) Q of every robot on its own action ``actions`` (B, N)."""
+        return self.score(self.encode(obs, actions), actions[..., None])[..., 0]
 
 
 class LIAPolicy(TargetActorCriticPolicy):
