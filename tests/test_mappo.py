@@ -139,13 +139,40 @@ def test_bound_robots_have_zero_value_and_stay_out_of_minibatches():
     assert model.policy.joint_values(obs[None])[0, 1] == 0.0
     buffer = MAPPORolloutBuffer(3, model.observation_space, model.action_space, n_envs=4,
                                 context_dim=model.policy.context_dim)
-    for step in range(3):
-        free = np.array([step == 0, True, True, True])  # robot 0 binds after the first step
-        buffer.add(obs.numpy(), np.zeros((4, 1)), np.ones(4), np.zeros(4), th.zeros(4),
-                   th.zeros(4), context=th.zeros(4, model.policy.context_dim), free=free)
+    for _ in range(3):
+        buffer.add(obs.numpy(), np.zeros((4, 1)), np.ones(4), np.zeros(4), th.zeros(4))
+    free = th.ones(3, 4, dtype=th.bool)
+    free[1:, 0] = False  # robot 0 binds after the first step
+    buffer.set_values(th.zeros(3, 4), th.zeros(3, 4, model.policy.context_dim), free)
     buffer.compute_returns_and_advantage(th.zeros(4), np.zeros(4, dtype=bool))
     seen = sum(len(batch.actions) for batch in buffer.get(5))
     assert seen == 3 * 4 - 2
+
+
+@pytest.mark.parametrize("arch", ["per_task", "mlp"])
+def test_rollout_values_contexts_and_features_are_those_of_each_step(arch):
+    """The rollout evaluates values and contexts once it is full, and keeps the actor's
+    per-task features: they must be what each step's observations give."""
+    model = LIA_MAPPO("MlpPolicy", tiny_env(n=4, n_swarms=2), seed=0,
+                      **{**TINY, "policy_kwargs": {"hidden": 32, "actor_arch": arch}})
+    model.learn(TINY["n_steps"] * 8)  # one rollout and update: value normaliser and weights set
+    _, callback = model._setup_learn(1, None, reset_num_timesteps=False)
+    model.collect_rollouts(model.env, callback, model.rollout_buffer, TINY["n_steps"])
+    buffer, policy = model.rollout_buffer, model.policy
+    obs = th.as_tensor(buffer.observations)  # (steps, copies * N, obs_dim)
+    with th.no_grad():
+        for step in range(TINY["n_steps"]):
+            joint = obs[step].reshape(2, 4, -1)
+            context = policy.context(joint)
+            th.testing.assert_close(th.as_tensor(buffer.contexts[step]), context.reshape(8, -1))
+            th.testing.assert_close(th.as_tensor(buffer.values[step]),
+                                    policy.values(joint, context).reshape(8))
+            np.testing.assert_array_equal(buffer.free[step], policy.view.free(obs[step]).numpy())
+            if arch == "mlp":
+                assert buffer.per_task is None
+            else:
+                th.testing.assert_close(th.as_tensor(buffer.per_task[step]),
+                                        policy.view.per_task(obs[step]))
 
 
 def test_time_limit_is_bootstrapped_with_terminal_values():

@@ -33,6 +33,12 @@ from sb3_swarm.envs.config import SwarmConfig
 from sb3_swarm.mappo.policies import CENTRALIZED_VALUES, MAPPOPolicy, context_size
 
 SelfMAPPO = TypeVar("SelfMAPPO", bound="MAPPO")
+#: Robot pairs (swarm steps x N x N) per chunk of a rollout's batched value evaluation.
+EVALUATION_PAIRS = 1 << 17
+#: The minibatch statistics logged (means over the minibatches), by their logger keys.
+MINIBATCH_STATS = {"policy_loss": "policy_gradient_loss", "value_loss": "value_loss",
+                   "entropy_loss": "entropy_loss", "clip_fraction": "clip_fraction",
+                   "approx_kl": "approx_kl"}
 
 
 class MAPPORolloutSamples(NamedTuple):
@@ -43,11 +49,17 @@ class MAPPORolloutSamples(NamedTuple):
     advantages: th.Tensor
     returns: th.Tensor
     contexts: th.Tensor
+    per_task: th.Tensor | None
 
 
 class MAPPORolloutBuffer(RolloutBuffer):
-    """SB3's rollout buffer plus each transition's value context and free flag; minibatches
-    are drawn from the transitions of free robots only.
+    """SB3's rollout buffer plus each transition's value context, free flag and the actor's
+    per-task features; minibatches are drawn from the transitions of free robots only.
+
+    Steps are added without their values: the policy does not change while it collects, so
+    the values, contexts and free flags of the whole rollout are set at its end, at once
+    (:meth:`set_values`). The per-task features the actor scored each step on are kept when
+    given (so that the updates do not recompute them).
 
     Parameters
     ----------
@@ -59,6 +71,7 @@ class MAPPORolloutBuffer(RolloutBuffer):
 
     contexts: np.ndarray
     free: np.ndarray
+    per_task: np.ndarray | None
 
     def __init__(
         self,
@@ -78,19 +91,32 @@ class MAPPORolloutBuffer(RolloutBuffer):
     def reset(self) -> None:
         self.contexts = np.zeros((self.buffer_size, self.n_envs, self.context_dim), dtype=np.float32)
         self.free = np.zeros((self.buffer_size, self.n_envs), dtype=bool)
+        self.per_task = None  # allocated by the first step that brings them
         super().reset()
 
-    def add(self, obs, action, reward, episode_start, value, log_prob, *, context: th.Tensor,
-            free: np.ndarray) -> None:  # type: ignore[override]
-        self.contexts[self.pos] = context.cpu().numpy()
-        self.free[self.pos] = free
-        super().add(obs, action, reward, episode_start, value, log_prob)
+    def add(self, obs, action, reward, episode_start, log_prob, *,
+            per_task: th.Tensor | None = None) -> None:  # type: ignore[override]
+        """Add one step (with the actor's (n_envs, max_tasks, per_task_input) features, or
+        ``None``); its values come with :meth:`set_values` once the rollout is full."""
+        if per_task is not None:
+            if self.per_task is None:
+                self.per_task = np.zeros((self.buffer_size, *per_task.shape), dtype=np.float32)
+            self.per_task[self.pos] = per_task.cpu().numpy()
+        super().add(obs, action, reward, episode_start, th.zeros(self.n_envs), log_prob)
+
+    def set_values(self, values: th.Tensor, contexts: th.Tensor, free: th.Tensor) -> None:
+        """Set the (buffer_size, n_envs) values and free flags and the (buffer_size, n_envs,
+        context_dim) value contexts of every step (before the returns are computed)."""
+        self.values[:] = values.cpu().numpy()
+        self.contexts[:] = contexts.cpu().numpy()
+        self.free[:] = free.cpu().numpy()
 
     def get(self, batch_size: int | None = None):  # type: ignore[override]
         assert self.full, "the rollout buffer is not full"
         if not self.generator_ready:
-            for name in ("observations", "actions", "values", "log_probs", "advantages",
-                         "returns", "contexts"):
+            names = ["observations", "actions", "values", "log_probs", "advantages", "returns",
+                     "contexts"] + ([] if self.per_task is None else ["per_task"])
+            for name in names:
                 self.__dict__[name] = self.swap_and_flatten(self.__dict__[name])
             self.free = self.free.swapaxes(0, 1).reshape(-1)
             self.generator_ready = True
@@ -103,11 +129,13 @@ class MAPPORolloutBuffer(RolloutBuffer):
             yield self._get_samples(indices[start:start + batch_size])
 
     def _get_samples(self, batch_inds: np.ndarray, env=None) -> MAPPORolloutSamples:  # type: ignore[override]
-        data = (self.observations[batch_inds], self.actions[batch_inds],
-                self.values[batch_inds].flatten(), self.log_probs[batch_inds].flatten(),
-                self.advantages[batch_inds].flatten(), self.returns[batch_inds].flatten(),
-                self.contexts[batch_inds])
-        return MAPPORolloutSamples(*tuple(map(self.to_torch, data)))
+        def rows(array: np.ndarray) -> th.Tensor:  # np.take: twice as fast as fancy indexing
+            return self.to_torch(array.take(batch_inds, axis=0))
+
+        data = (self.observations, self.actions, self.values[:, 0], self.log_probs[:, 0],
+                self.advantages[:, 0], self.returns[:, 0], self.contexts)
+        return MAPPORolloutSamples(*map(rows, data),
+                                   None if self.per_task is None else rows(self.per_task))
 
 
 class MAPPO(SwarmLoadMixin, PPO):
@@ -257,9 +285,6 @@ class MAPPO(SwarmLoadMixin, PPO):
         """(copies * N, ...) -> (copies, N, ...)."""
         return obs.reshape(-1, self.n_robots, *obs.shape[1:])
 
-    def _contexts(self, obs: th.Tensor) -> th.Tensor:
-        return self.policy.context(self._joint(obs)).reshape(obs.shape[0], -1)
-
     def _terminal_values(self, dones: np.ndarray, infos: list[dict]) -> dict[int, float]:
         """Values of the terminal observations of time-limit-truncated robots, computed with
         the contexts of their whole swarm copy (all its robots end together)."""
@@ -285,7 +310,9 @@ class MAPPO(SwarmLoadMixin, PPO):
     def collect_rollouts(self, env: VecEnv, callback: BaseCallback,
                          rollout_buffer: RolloutBuffer, n_rollout_steps: int) -> bool:
         """Collect ``n_rollout_steps`` joint swarm steps; each robot's value context comes from
-        the observations of its copy at the same step."""
+        the observations of its copy at the same step. Acting needs the actor only: the values
+        and contexts of every step are computed once the rollout is full
+        (:meth:`_evaluate_rollout`), with the same policy."""
         assert self._last_obs is not None, "No previous observation was provided"
         self.policy.set_training_mode(False)
         n_steps = 0
@@ -294,9 +321,8 @@ class MAPPO(SwarmLoadMixin, PPO):
         while n_steps < n_rollout_steps:
             with th.no_grad():
                 obs_tensor = obs_as_tensor(self._last_obs, self.device)
-                contexts = self._contexts(obs_tensor)
-                actions, values, log_probs = self.policy.act(obs_tensor, contexts)
-                free = self.policy.view.free(obs_tensor).cpu().numpy()
+                per_task = self.policy.per_task(obs_tensor)
+                actions, log_probs = self.policy.act(obs_tensor, per_task)
             actions = actions.cpu().numpy()
             new_obs, rewards, dones, infos = env.step(actions)
             self.num_timesteps += env.num_envs
@@ -309,17 +335,29 @@ class MAPPO(SwarmLoadMixin, PPO):
             for index, value in self._terminal_values(dones, infos).items():
                 rewards[index] += self.gamma * value
             rollout_buffer.add(self._last_obs, actions.reshape(-1, 1), rewards,
-                               self._last_episode_starts, values, log_probs,
-                               context=contexts, free=free)
+                               self._last_episode_starts, log_probs, per_task=per_task)
             self._last_obs = new_obs
             self._last_episode_starts = dones
         with th.no_grad():
+            self._evaluate_rollout(rollout_buffer)
             obs_tensor = obs_as_tensor(new_obs, self.device)
             last_values = self.policy.joint_values(self._joint(obs_tensor)).flatten()
         rollout_buffer.compute_returns_and_advantage(last_values=last_values, dones=dones)
         callback.update_locals(locals())
         callback.on_rollout_end()
         return True
+
+    def _evaluate_rollout(self, buffer: MAPPORolloutBuffer) -> None:
+        """Set the value contexts, values and free flags of every step of a full rollout, in
+        chunks of about ``EVALUATION_PAIRS`` robot pairs."""
+        obs = obs_as_tensor(buffer.observations, self.device)  # (steps, n_envs, obs_dim)
+        joint = obs.reshape(-1, self.n_robots, obs.shape[-1])  # (steps * copies, N, obs_dim)
+        contexts, values = [], []
+        for part in joint.split(max(1, EVALUATION_PAIRS // self.n_robots ** 2)):
+            contexts.append(self.policy.context(part))
+            values.append(self.policy.values(part, contexts[-1]))
+        buffer.set_values(th.cat(values).reshape(obs.shape[:2]),
+                          th.cat(contexts).reshape(*obs.shape[:2], -1), self.policy.view.free(obs))
 
     # ------------------------------------------------------------------ training
     def train(self) -> None:
@@ -337,53 +375,21 @@ class MAPPO(SwarmLoadMixin, PPO):
         if self.value_normalization:
             self.policy.update_value_normalizer(th.as_tensor(buffer.returns[free]))
 
-        entropy_losses, pg_losses, value_losses, clip_fractions = [], [], [], []
-        approx_kl_divs: list[float] = []
-        actor_on = self.num_timesteps >= self.actor_learning_starts
-        loss = th.zeros(())
+        history: dict[str, list[float]] = {name: [] for name in MINIBATCH_STATS}
+        stats = {"loss": 0.0}
         continue_training = True
         for _ in range(self.n_epochs):
-            approx_kl_divs = []
+            history["approx_kl"] = []  # the last epoch's are logged
             for data in buffer.get(self.batch_size):
-                actions = data.actions.long().flatten()
-                values, log_prob, entropy = self.policy.evaluate_actions(
-                    data.observations, data.contexts, actions)
-                advantages = data.advantages
-                if self.normalize_advantage and len(advantages) > 1:
-                    advantages = (advantages - advantages.mean()) / (advantages.std() + 1e-8)
-                ratio = th.exp(log_prob - data.old_log_prob)
-                policy_loss = -th.min(advantages * ratio,
-                                      advantages * th.clamp(ratio, 1 - clip_range, 1 + clip_range)).mean()
-                pg_losses.append(policy_loss.item())
-                clip_fractions.append(th.mean((th.abs(ratio - 1) > clip_range).float()).item())
-
-                returns = normalizer.normalize(data.returns)
-                error = (values - returns).pow(2)
-                if clip_range_vf is not None:
-                    old_values = normalizer.normalize(data.old_values)
-                    clipped = old_values + th.clamp(values - old_values, -clip_range_vf, clip_range_vf)
-                    error = th.max(error, (clipped - returns).pow(2))
-                value_loss = error.mean()
-                value_losses.append(value_loss.item())
-                entropy_loss = -th.mean(entropy)
-                entropy_losses.append(entropy_loss.item())
-                loss = self.vf_coef * value_loss
-                if actor_on:
-                    loss = loss + policy_loss + self.ent_coef * entropy_loss
-
-                with th.no_grad():
-                    log_ratio = log_prob - data.old_log_prob
-                    approx_kl_div = th.mean((th.exp(log_ratio) - 1) - log_ratio).cpu().numpy()
-                    approx_kl_divs.append(float(approx_kl_div))
-                if self.target_kl is not None and approx_kl_div > 1.5 * self.target_kl:
+                stats = self._minibatch_gradients(data, clip_range, clip_range_vf)
+                for name, series in history.items():
+                    series.append(stats[name])
+                if self.target_kl is not None and stats["approx_kl"] > 1.5 * self.target_kl:
                     continue_training = False
                     if self.verbose >= 1:
                         print(f"Early stopping at step {self._n_updates} due to reaching max kl: "
-                              f"{approx_kl_div:.2f}")
+                              f"{stats['approx_kl']:.2f}")
                     break
-
-                self.policy.optimizer.zero_grad()
-                loss.backward()
                 th.nn.utils.clip_grad_norm_(self.policy.actor.parameters(), self.max_grad_norm)
                 th.nn.utils.clip_grad_norm_(self.policy.value_net.parameters(), self.max_grad_norm)
                 self.policy.optimizer.step()
@@ -391,12 +397,9 @@ class MAPPO(SwarmLoadMixin, PPO):
             if not continue_training:
                 break
 
-        self.logger.record("train/entropy_loss", float(np.mean(entropy_losses or [np.nan])))
-        self.logger.record("train/policy_gradient_loss", float(np.mean(pg_losses or [np.nan])))
-        self.logger.record("train/value_loss", float(np.mean(value_losses or [np.nan])))
-        self.logger.record("train/approx_kl", float(np.mean(approx_kl_divs or [np.nan])))
-        self.logger.record("train/clip_fraction", float(np.mean(clip_fractions or [np.nan])))
-        self.logger.record("train/loss", loss.item())
+        for name, key in MINIBATCH_STATS.items():
+            self.logger.record(f"train/{key}", float(np.mean(history[name] or [np.nan])))
+        self.logger.record("train/loss", stats["loss"])
         self.logger.record("train/explained_variance", explained_var)
         self.logger.record("train/value_norm_mean", normalizer.mean.item())
         self.logger.record("train/value_norm_std", normalizer.std.item())
@@ -405,6 +408,39 @@ class MAPPO(SwarmLoadMixin, PPO):
         self.logger.record("train/clip_range", clip_range)
         if clip_range_vf is not None:
             self.logger.record("train/clip_range_vf", clip_range_vf)
+
+    def _minibatch_gradients(self, data: MAPPORolloutSamples, clip_range: float,
+                             clip_range_vf: float | None) -> dict[str, float]:
+        """Set the gradients of one minibatch's loss; returns its :data:`MINIBATCH_STATS` and
+        ``loss`` (read back from the device at once)."""
+        normalizer = self.policy.value_normalizer
+        values, log_prob, entropy = self.policy.evaluate_actions(
+            data.observations, data.contexts, data.actions.long().flatten(), data.per_task)
+        advantages = data.advantages
+        if self.normalize_advantage and len(advantages) > 1:
+            advantages = (advantages - advantages.mean()) / (advantages.std() + 1e-8)
+        log_ratio = log_prob - data.old_log_prob
+        ratio = th.exp(log_ratio)
+        policy_loss = -th.min(advantages * ratio,
+                              advantages * th.clamp(ratio, 1 - clip_range, 1 + clip_range)).mean()
+        returns = normalizer.normalize(data.returns)
+        error = (values - returns).pow(2)
+        if clip_range_vf is not None:
+            old_values = normalizer.normalize(data.old_values)
+            clipped = old_values + th.clamp(values - old_values, -clip_range_vf, clip_range_vf)
+            error = th.max(error, (clipped - returns).pow(2))
+        value_loss = error.mean()
+        entropy_loss = -th.mean(entropy)
+        loss = self.vf_coef * value_loss
+        if self.num_timesteps >= self.actor_learning_starts:
+            loss = loss + policy_loss + self.ent_coef * entropy_loss
+        self.policy.optimizer.zero_grad()
+        loss.backward()
+        with th.no_grad():
+            stats = th.stack([policy_loss, value_loss, entropy_loss,
+                              th.mean((th.abs(ratio - 1) > clip_range).float()),
+                              th.mean((ratio - 1) - log_ratio), loss])
+        return dict(zip([*MINIBATCH_STATS, "loss"], stats.tolist()))
 
     def learn(self: SelfMAPPO, total_timesteps: int, callback: MaybeCallback = None,
               log_interval: int = 1, tb_log_name: str | None = None,

@@ -31,7 +31,6 @@ from sb3_swarm.common.torch_layers import MASKED_LOGIT, ResidualMLP, SwarmActor
 from sb3_swarm.lia import aggregate, lia_weights, pairwise_distances, related_set
 
 CENTRALIZED_VALUES = ("global", "lia")
-#: Logit of a padded task slot (finite, so that entropies and log-probabilities stay finite).
 
 
 def context_size(centralized_value: str, obs_dim: int, max_tasks: int) -> int:
@@ -176,13 +175,21 @@ class MAPPOPolicy(BasePolicy):
         return data
 
     # ------------------------------------------------------------------ actor
-    def masked_logits(self, obs: th.Tensor) -> th.Tensor:
-        """(..., max_tasks) logits of the actor, :data:`MASKED_LOGIT` on padded slots."""
-        logits = self.actor.logits(obs)
+    def per_task(self, obs: th.Tensor) -> th.Tensor | None:
+        """(..., max_tasks, per_task_input) features the actor scores the task slots on
+        (``None`` for the ``mlp`` actor, which reads ``obs`` whole). They depend on ``obs``
+        only, so a rollout computes them once for acting and keeps them for its updates."""
+        return None if self.actor_arch == "mlp" else self.view.per_task(obs)
+
+    def masked_logits(self, obs: th.Tensor, per_task: th.Tensor | None = None) -> th.Tensor:
+        """(..., max_tasks) logits of the actor, :data:`MASKED_LOGIT` on padded slots;
+        ``per_task``: :meth:`per_task` of ``obs`` where the caller has it already."""
+        logits = self.actor.logits(obs, per_task)
         return th.where(self.view.valid_tasks(obs), logits, th.full_like(logits, MASKED_LOGIT))
 
-    def get_distribution(self, obs: th.Tensor) -> CategoricalDistribution:
-        return self.action_dist.proba_distribution(action_logits=self.masked_logits(obs))
+    def get_distribution(self, obs: th.Tensor,
+                         per_task: th.Tensor | None = None) -> CategoricalDistribution:
+        return self.action_dist.proba_distribution(action_logits=self.masked_logits(obs, per_task))
 
     def _predict(self, observation: th.Tensor, deterministic: bool = False) -> th.Tensor:
         return self.get_distribution(observation).get_actions(deterministic=deterministic)
@@ -232,24 +239,26 @@ class MAPPOPolicy(BasePolicy):
         out.bias.mul_(old_std).add_(old_mean - new_mean).div_(new_std)
 
     # ------------------------------------------------------------------ PPO interface
-    def act(self, obs: th.Tensor, context: th.Tensor,
-            deterministic: bool = False) -> tuple[th.Tensor, th.Tensor, th.Tensor]:
-        """Actions, values (reward units) and log-probabilities of a batch of robots."""
-        distribution = self.get_distribution(obs)
+    def act(self, obs: th.Tensor, per_task: th.Tensor | None = None,
+            deterministic: bool = False) -> tuple[th.Tensor, th.Tensor]:
+        """Actions and their log-probabilities for a batch of robots (their values need the
+        contexts: :meth:`values`)."""
+        distribution = self.get_distribution(obs, per_task)
         actions = distribution.get_actions(deterministic=deterministic)
-        return actions, self.values(obs, context), distribution.log_prob(actions)
+        return actions, distribution.log_prob(actions)
 
-    def evaluate_actions(self, obs: th.Tensor, context: th.Tensor,
-                         actions: th.Tensor) -> tuple[th.Tensor, th.Tensor, th.Tensor]:
+    def evaluate_actions(self, obs: th.Tensor, context: th.Tensor, actions: th.Tensor,
+                         per_task: th.Tensor | None = None) -> tuple[th.Tensor, th.Tensor, th.Tensor]:
         """Normalised values, log-probabilities and entropies for a PPO minibatch."""
-        distribution = self.get_distribution(obs)
+        distribution = self.get_distribution(obs, per_task)
         return (self.normalized_values(obs, context), distribution.log_prob(actions),
                 distribution.entropy())
 
     def forward(self, obs: th.Tensor,
                 deterministic: bool = False) -> tuple[th.Tensor, th.Tensor, th.Tensor]:
         """Actions, values and log-probabilities of ``obs`` taken as *one* swarm (N, obs_dim)."""
-        return self.act(obs, self.context(obs[None])[0], deterministic)
+        actions, log_probs = self.act(obs, deterministic=deterministic)
+        return actions, self.joint_values(obs[None])[0], log_probs
 
     def predict_values(self, obs: th.Tensor) -> th.Tensor:
         """(N, 1) values of ``obs`` taken as one swarm (N, obs_dim), in reward units."""
