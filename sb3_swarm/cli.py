@@ -245,8 +245,9 @@ def build_parser() -> argparse.ArgumentParser:
     _add_render(sub)
     _add_sweep_and_report(sub)
     bench = sub.add_parser("benchmark", help="speed benchmarks (see benchmarks/RESULTS.md)",
-                           description="Speed benchmarks: env steps per second (env), gradient "
-                                       "steps per second (train), PyBullet physics (physics).")
+                           description="Speed benchmarks: env steps per second (env), training "
+                                       "throughput and gradient steps per second (train), "
+                                       "PyBullet physics (physics).")
     bench.add_argument("which", choices=["env", "train", "physics"], help="which benchmark")
     bench.set_defaults(func=cmd_benchmark)
     return parser

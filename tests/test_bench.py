@@ -26,3 +26,18 @@ def test_env_benchmark_skips_mpe_above_cap():
     assert pettingzoo and all(row["ratio"] is None and "skipped" in row["reference"]
                               for row in pettingzoo)
     assert all(row["robot_steps_per_s"] > 0 for row in rows)
+
+
+def test_learner_benchmark_quick():
+    from sb3_swarm.bench.learner_speed import format_learner_table, run_learner_benchmark
+
+    rows = run_learner_benchmark(scales=("N6-M2", "N8-M2"), algos=("lia_maddpg", "lia_mappo", "qmix"),
+                                 steps=2, rollout_steps=150)
+    assert [(r["algo"], r["scale"]) for r in rows] == [
+        ("lia_maddpg", "N6-M2"), ("lia_mappo", "N6-M2"), ("qmix", "N6-M2"),
+        ("lia_maddpg", "N8-M2"), ("lia_mappo", "N8-M2"), ("qmix", "N8-M2")]
+    for row in rows:
+        assert row["steps_per_s"] > 0 and row["world_steps_per_s"] > 0
+        assert math.isclose(row["vs_world"], row["steps_per_s"] / row["world_steps_per_s"])
+    assert all(r["cost_growth"] == 1.0 for r in rows[:3])
+    assert format_learner_table(rows).count("\n") == len(rows) + 1

@@ -473,3 +473,38 @@ def test_the_critic_sums_its_input_layer_as_the_whole_network_would(options):
         free = model.view.free(obs)
         assert th.allclose(critic.score(batch, candidates, where=free), q[free], atol=1e-6)
         assert th.allclose(critic(obs, stored), reference_q(critic, obs, stored, stored), atol=1e-5)
+
+
+def test_teacher_kl_keeps_the_actor_near_its_first_copy_and_is_saved(tmp_path):
+    """Kickstarting: with ``teacher_kl`` the actor loss adds KL(teacher || actor), the teacher
+    being the actor at its first update; the actor then drifts less from it, and a saved
+    model keeps its teacher."""
+    def drift(**kwargs):
+        model = filled_model(actor_update="expected", gumbel_temperature=0.3, **kwargs)
+        start = [p.detach().clone() for p in model.actor.parameters()]
+        model.train(gradient_steps=60, batch_size=16)
+        moved = sum(float((p.detach() - s).pow(2).sum()) for p, s in zip(model.actor.parameters(), start))
+        return model, moved
+
+    plain, free_drift = drift()
+    assert plain.teacher is None
+    kept, kept_drift = drift(teacher_kl=50.0)
+    assert kept.teacher is not None and kept.teacher_start == kept.num_timesteps
+    assert kept_drift < 0.5 * free_drift, (kept_drift, free_drift)
+    data = kept.replay_buffer.sample(8)
+    free = kept.view.free(data.observations)
+    obs, per_task = data.observations[free], kept.view.per_task(data.observations)[free]
+    with th.no_grad():
+        assert kept._teacher_kl(obs, per_task, kept.teacher.logits(obs, per_task)).abs() < 1e-6
+        assert kept._teacher_kl(obs, per_task, kept.actor.logits(obs, per_task)) > 0
+    kept.save(tmp_path / "kept.zip")
+    loaded = LIA_MADDPG.load(tmp_path / "kept.zip", env=small_env())
+    assert loaded.teacher_start == kept.teacher_start
+    for mine, theirs in zip(loaded.teacher.parameters(), kept.teacher.parameters()):
+        assert th.equal(mine, theirs)
+    decaying = filled_model(teacher_kl=2.0, teacher_kl_decay=1000)
+    assert decaying._teacher_weight() == 2.0
+    decaying.num_timesteps += 500
+    assert decaying._teacher_weight() == 1.0
+    with pytest.raises(ValueError, match="teacher_kl"):
+        LIA_MADDPG("MlpPolicy", small_env(), teacher_kl=-1.0)

@@ -122,6 +122,33 @@ def test_binding_pays_closest_first():
     assert world.task_bound[0] == 3
 
 
+def one_task_binding(reward_mode):
+    """One task with room 2; robot 0 binds now, robots 1 and 3 (100 m, 200 m) and 2 (300 m) head there."""
+    cfg = make_config(n_robots=4, n_tasks=1, task_speed=(0.0, 0.0), robot_speed=(5.0, 5.0),
+                      reward_mode=reward_mode, phi3=0.0)
+    world = SwarmWorld(cfg)
+    world.reset(0)
+    task = world.task_pos[0].copy()
+    world.robot_pos = task + np.array([[20.0, 0], [100.0, 0], [300.0, 0], [200.0, 0]])
+    world.capacity = np.array([2])
+    world.reward = np.array([[0.5], [0.9], [0.7], [0.2]])
+    rewards = world.step(np.zeros(4, dtype=int))
+    assert world.paid.tolist() == [True, False, False, False]
+    return world, rewards
+
+
+def test_difference_reward_charges_the_displaced_robots_pay():
+    """reward_mode="difference": a paid binding earns phi1 (r_ij - r_kj), k the robot heading for
+    the task that the claim leaves without a slot (the next in line past the remaining room)."""
+    world, rewards = one_task_binding("difference")
+    # one slot left after robot 0: robot 1 (nearest) will take it, robot 3 (next) is displaced
+    assert np.isclose(world.reward_terms["task"][0], world.config.phi1 * (0.5 - 0.2))
+    assert np.isclose(rewards[0], world.reward_terms["task"][0] + world.reward_terms["travel"][0])
+    plain, plain_rewards = one_task_binding("utility")
+    assert np.isclose(plain.reward_terms["task"][0], plain.config.phi1 * 0.5)
+    assert np.allclose(rewards[1:], plain_rewards[1:]), "only the paid binding is charged"
+
+
 def test_snapshot_is_read_only(small_config):
     world = SwarmWorld(small_config)
     world.reset(0)

@@ -1,4 +1,5 @@
-"""Update cost versus N: LIA_MADDPG per critic input (and replay bytes), QMIX, LINDA_QMIX, MAAC, LIA_MAAC."""
+"""Training throughput of every learner against the world, then update cost versus N: LIA_MADDPG per
+critic input (and replay bytes), QMIX, LINDA_QMIX, MAAC, LIA_MAAC."""
 
 from __future__ import annotations
 
@@ -7,6 +8,7 @@ import time
 import numpy as np
 import torch as th
 
+from sb3_swarm.bench.learner_speed import format_learner_table, run_learner_benchmark
 from sb3_swarm.envs import make_swarm_vec_env
 from sb3_swarm.lia_maddpg import LIA_MADDPG
 from sb3_swarm.maac import LIA_MAAC, MAAC
@@ -145,6 +147,10 @@ def run_attention_benchmark(sizes=(100, 300, 1000), n_tasks: int = 10, batch_siz
 
 
 def main() -> None:
+    print("Training throughput, one torch thread (swarm steps per second of learn: env step "
+          "plus its gradient work; the world alone measured in the same run):\n")
+    print(format_learner_table(run_learner_benchmark()))
+    print()
     rows = run_train_benchmark()
     print("| critic | N | grad step (ms) | env step incl. 1 update (ms) | growth vs N=30 | N ratio "
           "| vs lia | buffer B/transition | raw obs B |")

@@ -35,5 +35,6 @@ def retain_freed_memory() -> bool:
         mallopt = libc.mallopt
     except (OSError, AttributeError, TypeError):
         return False
-    _done = bool(mallopt(M_MMAP_THRESHOLD, RETAINED_BYTES)) and bool(mallopt(M_TRIM_THRESHOLD, RETAINED_BYTES))
+    _done = bool(mallopt(M_MMAP_THRESHOLD, RETAINED_BYTES)) \
+        and bool(mallopt(M_TRIM_THRESHOLD, RETAINED_BYTES))
     return _done

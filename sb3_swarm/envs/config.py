@@ -11,7 +11,7 @@ from typing import Any
 from sb3_swarm.errors import SwarmError
 
 MOTIONS = ("random", "horizontal", "vertical", "circular")
-REWARD_MODES = ("paper", "utility")
+REWARD_MODES = ("paper", "utility", "difference")
 ACTION_TYPES = ("discrete", "continuous")
 OBS_LAYOUTS = ("v1", "v2")
 
@@ -65,7 +65,9 @@ class SwarmConfig:
     phi1, phi2, phi3
         Reward constants of eq. 7-9.
     reward_mode
-        ``paper`` (eq. 7-9 with the congestion term clipped) or ``utility`` (docs/design.md §2).
+        ``paper`` (eq. 7-9 with the congestion term clipped), ``utility`` (docs/design.md §2)
+        or ``difference`` (``utility``, a paid binding charged what the robot it displaces
+        would have been paid: the swarm's gain from the claim, a difference reward).
     clip_congestion
         ``False`` restores the paper's unclipped eq. 8.
     action_type

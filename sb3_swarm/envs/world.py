@@ -266,6 +266,9 @@ class SwarmWorld:
             congestion = np.minimum(congestion, 0.0)
         congestion = cfg.phi3 * congestion * free
         task_reward = cfg.phi1 * self.reward.take(self._arange * self.n_tasks + target) * paid_now
+        if cfg.reward_mode == "difference" and paid_now.any():
+            displaced = self._displaced_reward(target, remaining_dist)[target]
+            task_reward = task_reward - cfg.phi1 * displaced * paid_now
         if cfg.reward_mode == "paper":
             travel = -cfg.phi2 * free
         else:
@@ -273,6 +276,24 @@ class SwarmWorld:
         self.reward_terms = {"travel": travel, "congestion": congestion, "task": task_reward}
         self._neighbors_cache = None
         return travel + congestion + task_reward
+
+    def _displaced_reward(self, target: np.ndarray, remaining_dist: np.ndarray) -> np.ndarray:
+        """(M,) what the robot that a paid binding on each task displaces would have been paid:
+        of the robots still free after this step's bindings and heading for the task, ranked
+        by (distance, index) as bindings are, the one just past the task's remaining room (it
+        would have had the slot); 0 where there is none. Removing any one paid binder frees one
+        slot, which goes to that robot: the difference reward of ``reward_mode="difference"``."""
+        idx = np.flatnonzero(~self.robot_bound)
+        value = np.zeros(self.n_tasks)
+        if idx.size == 0:
+            return value
+        order = idx[np.lexsort((idx, remaining_dist[idx], target[idx]))]
+        groups = target[order]
+        rank = np.arange(order.size) - np.searchsorted(groups, groups, side="left")
+        room = np.maximum(self.capacity - self.task_bound, 0)
+        displaced = order[rank == room[groups]]
+        value[target[displaced]] = self.reward[displaced, target[displaced]]
+        return value
 
     def _advance_robots(self, target: np.ndarray, free: np.ndarray, old_task_pos: np.ndarray,
                         task_pos: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

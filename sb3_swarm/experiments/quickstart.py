@@ -102,9 +102,10 @@ def build_parser() -> argparse.ArgumentParser:
 
 # ---------------------------------------------------------------------- outputs
 def plot_learning_curve(evaluations: dict[str, np.ndarray], path: str | Path,
-                        title: str = "LIA_MADDPG on N30-M5") -> Path:
-    """Validation NATU (mean +- std over scenarios) against timesteps, with greedy's NATU,
-    as a PNG written atomically (matplotlib's Agg canvas; pyplot is not touched)."""
+                        title: str = "LIA_MADDPG on N30-M5", imitation_natu: float | None = None) -> Path:
+    """Validation NATU (mean +- std over scenarios) against timesteps, with greedy's and
+    local_auction's NATU and, where the recipe imitates first, the imitation policy's point, as
+    a PNG written atomically (matplotlib's Agg canvas; pyplot is not touched)."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
@@ -121,6 +122,12 @@ def plot_learning_curve(evaluations: dict[str, np.ndarray], path: str | Path,
         ax.fill_between(steps, natu - std, natu + std, color="tab:blue", alpha=0.2)
         greedy = np.asarray(evaluations["natu_greedy"], dtype=float)
         ax.plot(steps, greedy, linestyle="--", color="tab:orange", label="greedy")
+        if "natu_local_auction" in evaluations:
+            ax.plot(steps, np.asarray(evaluations["natu_local_auction"], dtype=float),
+                    linestyle="-.", color="tab:green", label="local_auction (the judge)")
+        if imitation_natu is not None:
+            ax.scatter([0.0], [imitation_natu], marker="*", s=160, color="tab:purple", zorder=3,
+                       label="after imitation (DAgger)")
         ax.legend(loc="lower right")
     ax.set_xlabel("timesteps (robot transitions)")
     ax.set_ylabel("validation NATU (U / U*)")

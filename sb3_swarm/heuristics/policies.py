@@ -135,7 +135,7 @@ class PolicyImprovement:
         self.base = base
         self.needs_obs = base.needs_obs
         self.reward_mode = base.reward_mode
-        self._greedy = GreedyPolicy(base.reward_mode)
+        self._greedy = GreedyPolicy("paper" if base.reward_mode == "paper" else "utility")
         self._rng = np.random.default_rng(0)
 
     def reset(self, seed: int) -> None:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 import warnings
 from typing import Any, ClassVar, TypeVar
 
@@ -68,6 +69,11 @@ class LIA_MADDPG(SwarmLoadMixin, JointReplayMixin, OffPolicyAlgorithm):
     :param actor_learning_starts: timesteps before the actor is updated; until then only the
         critic learns (for fine-tuning an actor pre-trained by imitation, which updates through
         an untrained critic would undo)
+    :param teacher_kl: weight of KL(teacher || actor) of the free robots' softmax choices in the
+        actor loss (kickstarting); the teacher is a frozen copy of the actor as it was at its
+        first update (after imitation: the imitation policy), saved with the model
+    :param teacher_kl_decay: timesteps over which ``teacher_kl`` falls linearly to 0 from the
+        teacher's copy (0: it stays)
     :param max_grad_norm: gradient clipping of actor and critic
     :param prioritized_replay: prioritised replay over swarm steps
     :param priority_alpha: priority exponent
@@ -117,6 +123,8 @@ class LIA_MADDPG(SwarmLoadMixin, JointReplayMixin, OffPolicyAlgorithm):
         entropy_coefficient: float = 0.01,
         logit_regularization: float = 1e-3,
         actor_learning_starts: int = 0,
+        teacher_kl: float = 0.0,
+        teacher_kl_decay: int = 0,
         max_grad_norm: float = 10.0,
         prioritized_replay: bool = False,
         priority_alpha: float = 0.6,
@@ -162,6 +170,12 @@ class LIA_MADDPG(SwarmLoadMixin, JointReplayMixin, OffPolicyAlgorithm):
                 or actor_learning_starts < 0:
             raise ValueError(f"actor_learning_starts={actor_learning_starts!r}: must be an integer >= 0")
         self.actor_learning_starts = actor_learning_starts
+        if not teacher_kl >= 0 or isinstance(teacher_kl_decay, bool) or \
+                not isinstance(teacher_kl_decay, int) or teacher_kl_decay < 0:
+            raise ValueError(f"teacher_kl={teacher_kl!r}, teacher_kl_decay={teacher_kl_decay!r}: "
+                             "must be >= 0 (and an integer number of timesteps)")
+        self.teacher_kl, self.teacher_kl_decay = float(teacher_kl), teacher_kl_decay
+        self.teacher_start: int | None = None  # the timestep of the teacher's copy
         self.prioritized_replay = prioritized_replay
         self.priority_alpha, self.priority_beta = priority_alpha, priority_beta
         if _init_setup_model:
@@ -192,6 +206,34 @@ class LIA_MADDPG(SwarmLoadMixin, JointReplayMixin, OffPolicyAlgorithm):
             warnings.filterwarnings("ignore", message=".*n_steps.*is ignored")
             super()._setup_model()
         self._create_aliases()
+        self.teacher = None if self.teacher_start is None else self._frozen_copy(self.actor)
+
+    @staticmethod
+    def _frozen_copy(actor: SwarmActor) -> SwarmActor:
+        teacher = copy.deepcopy(actor).train(False)
+        teacher.optimizer = None
+        return teacher.requires_grad_(False)
+
+    def _teacher_weight(self) -> float:
+        """The weight of the KL term now (``teacher_kl``, decayed); takes the teacher's copy
+        of the actor at its first update."""
+        if self.teacher_kl == 0.0:
+            return 0.0
+        if self.teacher is None:
+            self.teacher, self.teacher_start = self._frozen_copy(self.actor), self.num_timesteps
+        if self.teacher_kl_decay == 0:
+            return self.teacher_kl
+        elapsed = self.num_timesteps - self.teacher_start
+        return self.teacher_kl * max(0.0, 1.0 - elapsed / self.teacher_kl_decay)
+
+    def _teacher_kl(self, obs: th.Tensor, per_task: th.Tensor, logits: th.Tensor) -> th.Tensor:
+        """Mean over the free robots (``obs``, ``per_task``: theirs) of KL(teacher || actor)
+        between softmax(logits / temperature) over the valid tasks."""
+        with th.no_grad():
+            teacher = th.log_softmax(self.teacher.logits(obs, per_task) / self.gumbel_temperature, -1)
+        mine = th.log_softmax(logits / self.gumbel_temperature, -1)
+        valid = th.isfinite(logits)
+        return th.where(valid, teacher.exp() * (teacher - mine), 0.0).sum(-1).mean()
 
     def _create_aliases(self) -> None:
         self.actor = self.policy.actor
@@ -282,6 +324,9 @@ class LIA_MADDPG(SwarmLoadMixin, JointReplayMixin, OffPolicyAlgorithm):
             actor_objective = self._gumbel_q(batch, logits, free)
         finite_logits = logits.masked_fill(~th.isfinite(logits), 0.0)
         actor_loss = -actor_objective.mean() + self.logit_regularization * finite_logits.pow(2).mean()
+        kl_weight = self._teacher_weight()
+        if kl_weight > 0:
+            actor_loss = actor_loss + kl_weight * self._teacher_kl(obs[free], per_task[free], logits)
         self.actor.optimizer.zero_grad()
         actor_loss.backward()
         th.nn.utils.clip_grad_norm_(self.actor.parameters(), self.max_grad_norm)
@@ -344,7 +389,8 @@ class LIA_MADDPG(SwarmLoadMixin, JointReplayMixin, OffPolicyAlgorithm):
     # ------------------------------------------------------------------ save / load
     def _excluded_save_params(self) -> list[str]:
         return [*super()._excluded_save_params(), "actor", "critic", "actor_target",
-                "critic_target", "view"]
+                "critic_target", "view", "teacher"]
 
     def _get_torch_save_params(self) -> tuple[list[str], list[str]]:
-        return ["policy", "actor.optimizer", "critic.optimizer"], []
+        teacher = [] if self.teacher_start is None else ["teacher"]
+        return ["policy", "actor.optimizer", "critic.optimizer", *teacher], []

@@ -17,7 +17,7 @@ from sb3_swarm.envs.world import SwarmWorld
 from sb3_swarm.evaluation import HELD_OUT_FIRST_SEED, VALIDATION_FIRST_SEED, ModelPolicy
 from sb3_swarm.evaluation.evaluate import run_episode, scenario_bounds
 from sb3_swarm.evaluation.progress import Progress
-from sb3_swarm.heuristics import GreedyPolicy
+from sb3_swarm.heuristics import GreedyPolicy, LocalAuctionPolicy
 
 
 class _NormalizedModelPolicy(ModelPolicy):
@@ -39,10 +39,11 @@ class SwarmEvalCallback(EventCallback):
     ``eval_freq // num_envs`` calls) the model acts deterministically on a fixed set of
     validation scenarios (seeds ``first_seed ... first_seed + n_scenarios - 1``, from 90000,
     never the held-out ones from 100000). It logs ``eval/natu``, ``eval/natu_std``,
-    ``eval/utility``, ``eval/natc``, ``eval/bound_rate`` and the greedy baseline's
-    ``eval/natu_greedy`` to the SB3 logger (so to tensorboard), keeps every evaluation in
-    ``log_path/evaluations.npz`` and saves ``best_model.zip`` (atomically) whenever the mean
-    NATU improves. The model is validated once more when training ends (unless it just was),
+    ``eval/utility``, ``eval/natc``, ``eval/bound_rate``, the greedy baseline's
+    ``eval/natu_greedy`` and the judge's, local_auction's, ``eval/natu_local_auction`` (same
+    information as a learned policy, no messages) to the SB3 logger (so to tensorboard), keeps
+    every evaluation in ``log_path/evaluations.npz`` and saves ``best_model.zip`` (atomically)
+    whenever the mean NATU improves. The model is validated once more when training ends (unless it just was),
     so a ``best_model.zip`` always exists.
 
     Parameters
@@ -89,9 +90,9 @@ class SwarmEvalCallback(EventCallback):
         self.last_natu = -np.inf
         self.evaluations: dict[str, list[float]] = {
             "timesteps": [], "natu": [], "natu_std": [], "utility": [], "natc": [],
-            "bound_rate": [], "natu_greedy": [], "utility_greedy": []}
+            "bound_rate": [], "natu_greedy": [], "utility_greedy": [], "natu_local_auction": []}
         self._bounds: np.ndarray | None = None
-        self._greedy: dict[str, float] | None = None
+        self._baselines: dict[str, float] | None = None
         self._next_eval = 0
         self._world: SwarmWorld | None = None
 
@@ -114,22 +115,23 @@ class SwarmEvalCallback(EventCallback):
             return
         with np.load(path) as data:
             keep = data["timesteps"] <= self._timesteps()
-            for key in self.evaluations:
-                if key in data:
-                    self.evaluations[key] = [float(v) for v in data[key][keep]]
+            for key in self.evaluations:  # a key that older runs did not record: NaN
+                values = data[key][keep] if key in data else np.full(int(keep.sum()), np.nan)
+                self.evaluations[key] = [float(v) for v in values]
         if self.evaluations["natu"]:
             self.best_natu = max(self.evaluations["natu"])
             self.last_natu = self.evaluations["natu"][-1]
 
     def _baseline(self) -> None:
-        """U* and greedy's results on the validation scenarios, computed once."""
+        """U*, greedy's and local_auction's results on the validation scenarios, computed once."""
         self._world = SwarmWorld(self.config)
         self._bounds = scenario_bounds(self.config, self.seeds)
-        greedy = GreedyPolicy("paper")
-        results = [run_episode(greedy, self._world, seed) for seed in self.seeds]
-        utility = np.array([r["utility"] for r in results])
-        self._greedy = {"natu": float(np.nanmean(self._natu(utility))),
-                        "utility": float(utility.mean())}
+        self._baselines = {}
+        for name, policy in (("greedy", GreedyPolicy("paper")), ("local_auction", LocalAuctionPolicy())):
+            results = [run_episode(policy, self._world, seed) for seed in self.seeds]
+            utility = np.array([r["utility"] for r in results])
+            self._baselines[f"natu_{name}"] = float(np.nanmean(self._natu(utility)))
+            self._baselines[f"utility_{name}"] = float(utility.mean())
 
     def _natu(self, utility: np.ndarray) -> np.ndarray:
         bounds = self._bounds
@@ -164,18 +166,21 @@ class SwarmEvalCallback(EventCallback):
             "utility": float(utility.mean()),
             "natc": float(np.mean([r["natc"] for r in results])),
             "bound_rate": float(np.mean([r["bound_rate"] for r in results])),
-            "natu_greedy": self._greedy["natu"], "utility_greedy": self._greedy["utility"],
+            **{key: self._baselines[key] for key in ("natu_greedy", "utility_greedy",
+                                                     "natu_local_auction")},
         }
         self.last_natu = stats["natu"]
         for key, value in stats.items():
             self.evaluations[key].append(value)
         self.evaluations["timesteps"].append(float(self._timesteps()))
-        for key in ("natu", "natu_std", "utility", "natc", "bound_rate", "natu_greedy"):
+        for key in ("natu", "natu_std", "utility", "natc", "bound_rate", "natu_greedy",
+                    "natu_local_auction"):
             self.logger.record(f"eval/{key}", stats[key])
         self.logger.record("time/total_timesteps", self._timesteps(), exclude="tensorboard")
         if self.verbose >= 1:
             print(f"Eval num_timesteps={self._timesteps()}: NATU={stats['natu']:.3f} "
-                  f"+/- {stats['natu_std']:.3f} (greedy {stats['natu_greedy']:.3f}), "
+                  f"+/- {stats['natu_std']:.3f} (greedy {stats['natu_greedy']:.3f}, local_auction "
+                  f"{stats['natu_local_auction']:.3f}), "
                   f"utility={stats['utility']:.2f}")
         if self.log_path is not None:
             self._save_evaluations()
