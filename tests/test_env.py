@@ -56,7 +56,7 @@ def test_termination_and_truncation():
     for _ in range(3):
         _, _, term, trunc, info = e.step({a: e.action_space(a).sample() for a in e.agents})
     assert all(trunc.values()) and not any(term.values()) and not e.agents
-    assert "swarm_episode" in info["robot_0"]
+    assert info["robot_0"]["swarm_episode_length"] == 3 and info["robot_0"]["swarm_episode_truncated"]
     e = parallel_env(n_robots=1, n_tasks=1, max_cycles=150)
     e.reset(seed=0)
     while e.agents:
@@ -70,9 +70,30 @@ def test_infos_full():
     info = infos["robot_2"]
     assert info["target"] == -1 and info["bound"] is False
     assert info["neighbors"].shape == (3,) and 2 not in info["neighbors"]
-    assert info["action_mask"].tolist() == [True, True, True, False]
+    assert info["valid_tasks"].tolist() == [True, True, True, False]
+    assert "action_mask" not in info  # continuous scores are no masked actions
+    assert info["swarm_episode_length"] == 0 and info["swarm_episode_bind_step"] == -1
+    _, _, _, _, step_infos = e.step({a: e.action_space(a).sample() for a in e.agents})
+    assert set(step_infos["robot_0"]) == set(info)  # the same keys at every step
+    assert {"reward_travel", "reward_congestion", "reward_task"} <= set(info)
+    assert step_infos["robot_0"]["swarm_episode_length"] == 1
+    # flat: arrays and scalars only (TorchRL's PettingZooWrapper reads them as tensors)
+    assert all(isinstance(value, (np.ndarray, int, float, bool)) for value in info.values())
+    discrete = parallel_env(n_robots=5, n_tasks=3, max_tasks=4, alpha=3, action_type="discrete")
+    _, infos = discrete.reset(seed=0)
+    assert infos["robot_2"]["action_mask"].tolist() == [True, True, True, False]
+
+
+def test_lean_infos_have_the_flat_episode_summary_at_the_end():
+    from sb3_swarm.envs.swarm_env import EPISODE_SUMMARY_KEYS
+    e = parallel_env(n_robots=4, n_tasks=2, max_cycles=2, info_level="lean")
+    _, infos = e.reset(seed=0)
+    assert infos["robot_0"] == {}
     _, _, _, _, infos = e.step({a: e.action_space(a).sample() for a in e.agents})
-    assert set(infos["robot_0"]["reward_terms"]) == {"travel", "congestion", "task"}
+    assert infos["robot_0"] == {}
+    _, _, _, _, infos = e.step({a: e.action_space(a).sample() for a in e.agents})
+    assert set(infos["robot_0"]) == set(EPISODE_SUMMARY_KEYS)
+    assert infos["robot_0"]["swarm_episode_length"] == 2
 
 
 @pytest.mark.parametrize("bad", [np.array([np.nan, 0, 0]), np.array([2.0, 0, 0]), np.zeros(4)])

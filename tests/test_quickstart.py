@@ -14,7 +14,7 @@ ROOT = Path(__file__).resolve().parents[1]
 def test_quickstart_writes_summary_plot_and_gif(tmp_path, capsys):
     out = tmp_path / "quickstart"
     rc = cli_main(["quickstart", "--out", str(out), "--timesteps", "300", "--scenarios", "2",
-                   "--validation-scenarios", "1", "--episode-steps", "8"])
+                   "--validation-scenarios", "1", "--episode-steps", "8", "--imitation-episodes", "1"])
     printed = capsys.readouterr().out
     assert rc == 0
     summary = (out / "summary.md").read_text()
@@ -24,6 +24,8 @@ def test_quickstart_writes_summary_plot_and_gif(tmp_path, capsys):
     assert "judged against local_auction first" in summary and "NATC:" in summary
     assert "nan" not in summary
     assert "300 timesteps" in summary and "seed 100000" in summary
+    assert "DAgger imitation of the oracle (3 rounds of 1 episodes at N30-M5" in summary
+    assert yaml.safe_load((out / "hyperparams.yml").read_text())["N30-M5"]["imitation"]["episodes"] == 1
     assert (out / "learning_curve.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert (out / "episode.gif").read_bytes()[:6] in (b"GIF89a", b"GIF87a")
     assert (out / "summary.csv").is_file() and (out / "scenarios.csv").is_file()
@@ -44,5 +46,6 @@ def test_quickstart_refuses_a_bad_budget_in_one_line(tmp_path, capsys):
 
 
 def test_the_embedded_hyperparameters_are_the_recommended_ones():
-    """The quickstart trains what zoo_configs/lia_maddpg.yml recommends for N30-M5."""
-    assert HYPERPARAMS == yaml.safe_load((ROOT / "zoo_configs" / "lia_maddpg.yml").read_text())["N30-M5"]
+    """The quickstart trains what zoo_configs/lia_maddpg_dagger.yml recommends for N30-M5."""
+    recipe = yaml.safe_load((ROOT / "zoo_configs" / "lia_maddpg_dagger.yml").read_text())["N30-M5"]
+    assert HYPERPARAMS == recipe

@@ -38,7 +38,7 @@ def test_full_infos():
     venv = make_swarm_vec_env(n_robots=3, n_tasks=2, infos="full", seed=0)
     venv.reset()
     _, _, _, infos = venv.step(np.zeros((3, 2), np.float32))
-    assert "reward_terms" in infos[0]
+    assert {"reward_travel", "reward_congestion", "reward_task"} <= set(infos[0])
     with pytest.raises(ValueError, match="infos"):
         make_swarm_vec_env(n_robots=3, n_tasks=2, infos="everything")
 

@@ -38,7 +38,7 @@ N30-M5:
   attention_heads: 4          # MAAC
   lia_alpha: 10               # paper: alpha = 10 nearest robots in G_i
   lia_beta: -1.0              # eq. 16 exponent
-  policy_kwargs: "dict(hidden=128, n_hidden=2)"   # paper: 2 x 128
+  policy_kwargs: "dict(net_arch=[128, 128])"   # paper: 2 x 128
   env_kwargs:
     reward_mode: utility
     phi3: 0.0
@@ -61,7 +61,7 @@ N60-M10:
   attention_heads: 4          # MAAC
   lia_alpha: 10               # paper: alpha = 10 nearest robots in G_i
   lia_beta: -1.0              # eq. 16 exponent
-  policy_kwargs: "dict(hidden=128, n_hidden=2)"   # paper: 2 x 128
+  policy_kwargs: "dict(net_arch=[128, 128])"   # paper: 2 x 128
   env_kwargs:
     reward_mode: utility
     phi3: 0.0

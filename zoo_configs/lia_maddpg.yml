@@ -28,7 +28,7 @@ N30-M5:
   exploration_epsilon: 0.02
   actor_update: expected      # tuned: expected Q over a softmax of every task (see N60-M10)
   gumbel_temperature: 0.3
-  policy_kwargs: "dict(hidden=128, n_hidden=2)"   # paper: 2 x 128
+  policy_kwargs: "dict(net_arch=[128, 128])"   # paper: 2 x 128
   env_kwargs:
     reward_mode: utility
     phi3: 0.0
@@ -60,7 +60,7 @@ N60-M10:
   exploration_epsilon: 0.02
   actor_update: expected      # tuned: expected Q over a softmax of every task (see N60-M10)
   gumbel_temperature: 0.3
-  policy_kwargs: "dict(hidden=128, n_hidden=2)"   # paper: 2 x 128
+  policy_kwargs: "dict(net_arch=[128, 128])"   # paper: 2 x 128
   env_kwargs:
     reward_mode: utility
     phi3: 0.0

@@ -19,6 +19,43 @@
 # Units as in SB3 (docs/design.md §4): n_timesteps, learning_starts, buffer_size count robot
 # transitions; batch_size counts sampled swarm steps.
 
+N30-M5:
+  # The main job's recipe (sb3-swarm quickstart embeds it; a test keeps the two equal): a short
+  # DAgger imitation of the oracle at three scales, then RL fine-tuning with the two departures
+  # that let RL keep and lift what imitation gave (benchmarks/RESULTS.md "RL fine-tuning"):
+  # reward_mode difference (a paid binding is charged what the robot it displaces would have been
+  # paid) and teacher_kl (KL to the imitation policy in the actor loss, kickstarting).
+  policy: MlpPolicy
+  n_timesteps: 30000          # 1000 swarm steps x 30 robots of RL, after imitation
+  n_envs: 1
+  learning_rate: 1.0e-3       # critic, as the paper
+  actor_learning_rate: 2.0e-4 # 10x below the paper's 2e-3: fine-tuning
+  tau: 0.01                   # paper: eta = 0.01
+  batch_size: 32
+  gamma: 1.0
+  n_steps: 25
+  learning_starts: 300        # 10 swarm steps
+  actor_learning_starts: 9000 # 300 swarm steps of critic-only training first
+  teacher_kl: 1.0             # KL(imitation policy || actor), kickstarting
+  buffer_size: 100000
+  train_freq: 1
+  gradient_steps: 1
+  exploration_sigma: 0.1
+  exploration_epsilon: 0.02
+  actor_update: expected
+  gumbel_temperature: 0.3
+  policy_kwargs: "dict(net_arch=[128, 128], actor_arch='set')"
+  imitation:
+    teacher: oracle
+    scales: [N30-M5, N60-M10, N45-M6]
+    rounds: 3
+    episodes: 6
+    epochs: 2
+  env_kwargs:
+    reward_mode: difference
+    phi3: 0.0
+    max_tasks: 10             # observations padded to 10 task slots: it imitates at N60-M10 too
+
 N60-M10:
   policy: MlpPolicy
   n_timesteps: 120000         # 2000 swarm steps x 60 robots, after imitation
@@ -38,7 +75,7 @@ N60-M10:
   exploration_epsilon: 0.02
   actor_update: expected
   gumbel_temperature: 0.3
-  policy_kwargs: "dict(hidden=128, n_hidden=2, actor_arch='set')"
+  policy_kwargs: "dict(net_arch=[128, 128], actor_arch='set')"
   imitation:
     teacher: oracle
     scales: [N60-M10, N45-M6, N150-M10, N240-M8]

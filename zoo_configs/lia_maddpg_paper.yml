@@ -53,7 +53,7 @@ N30-M5:
   exploration_sigma: 0.1
   exploration_epsilon: 0.0
   logit_regularization: 0.0
-  policy_kwargs: "dict(hidden=128, n_hidden=2, normalization='batch', actor_arch='mlp', critic_obs='full')"
+  policy_kwargs: "dict(net_arch=[128, 128], normalization='batch', actor_arch='mlp', critic_obs='full')"
   env_kwargs:
     reward_mode: paper        # paper: eq. 7-9 (phi1 = 10, phi2 = 0.001, phi3 = 1)
 
@@ -82,6 +82,6 @@ N60-M10:
   exploration_sigma: 0.1
   exploration_epsilon: 0.0
   logit_regularization: 0.0
-  policy_kwargs: "dict(hidden=128, n_hidden=2, normalization='batch', actor_arch='mlp', critic_obs='full')"
+  policy_kwargs: "dict(net_arch=[128, 128], normalization='batch', actor_arch='mlp', critic_obs='full')"
   env_kwargs:
     reward_mode: paper        # paper

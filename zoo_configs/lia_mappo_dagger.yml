@@ -34,7 +34,7 @@ N60-M10:
   ent_coef: 0.0
   value_normalization: true
   actor_learning_starts: 45000  # 5 rollouts of value-only training first
-  policy_kwargs: "dict(hidden=128, n_hidden=2, actor_arch='set')"
+  policy_kwargs: "dict(net_arch=[128, 128], actor_arch='set')"
   imitation:
     teacher: oracle
     scales: [N60-M10, N45-M6, N150-M10, N240-M8]

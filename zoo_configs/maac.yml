@@ -36,7 +36,7 @@ N30-M5:
   train_freq: 1
   gradient_steps: 1
   attention_heads: 4          # MAAC
-  policy_kwargs: "dict(hidden=128, n_hidden=2)"   # paper: 2 x 128
+  policy_kwargs: "dict(net_arch=[128, 128])"   # paper: 2 x 128
   env_kwargs:
     reward_mode: utility
     phi3: 0.0
@@ -57,7 +57,7 @@ N60-M10:
   train_freq: 1
   gradient_steps: 1
   attention_heads: 4          # MAAC
-  policy_kwargs: "dict(hidden=128, n_hidden=2)"   # paper: 2 x 128
+  policy_kwargs: "dict(net_arch=[128, 128])"   # paper: 2 x 128
   env_kwargs:
     reward_mode: utility
     phi3: 0.0

@@ -35,7 +35,7 @@ N30-M5:
   clip_range_vf: 0.2
   ent_coef: 0.01
   value_normalization: true
-  policy_kwargs: "dict(hidden=128, n_hidden=2)"
+  policy_kwargs: "dict(net_arch=[128, 128])"
   env_kwargs:
     reward_mode: utility
     phi3: 0.0
@@ -54,7 +54,7 @@ N60-M10:
   clip_range_vf: 0.2
   ent_coef: 0.01
   value_normalization: true
-  policy_kwargs: "dict(hidden=128, n_hidden=2)"
+  policy_kwargs: "dict(net_arch=[128, 128])"
   env_kwargs:
     reward_mode: utility
     phi3: 0.0

@@ -42,7 +42,7 @@ N30-M5:
   exploration_initial_eps: 1.0
   exploration_final_eps: 0.05 # QMIX: 0.05
   max_grad_norm: 10.0         # QMIX: 10
-  policy_kwargs: "dict(hidden=128, n_hidden=2, mixing_embed=32, hypernet_embed=64)"
+  policy_kwargs: "dict(net_arch=[128, 128], mixing_embed=32, hypernet_embed=64)"
   env_kwargs:
     reward_mode: utility
     phi3: 0.0
@@ -65,7 +65,7 @@ N60-M10:
   exploration_initial_eps: 1.0
   exploration_final_eps: 0.05 # QMIX
   max_grad_norm: 10.0         # QMIX
-  policy_kwargs: "dict(hidden=128, n_hidden=2, mixing_embed=32, hypernet_embed=64)"
+  policy_kwargs: "dict(net_arch=[128, 128], mixing_embed=32, hypernet_embed=64)"
   env_kwargs:
     reward_mode: utility
     phi3: 0.0

@@ -17,6 +17,11 @@ from sb3_swarm.envs.render import render_frame
 from sb3_swarm.envs.world import WorldSnapshot
 
 INFO_LEVELS = ("full", "lean")
+#: The episode summary in every robot's infos after the last step (with ``info_level="full"``
+#: at every step, the episode so far): flat keys, not SB3's ``"episode"``.
+EPISODE_SUMMARY_KEYS = ("swarm_episode_utility", "swarm_episode_bind_step", "swarm_episode_paid",
+                        "swarm_episode_total_utility", "swarm_episode_length",
+                        "swarm_episode_bound_rate", "swarm_episode_truncated")
 
 
 class SwarmTaskAllocationEnv(ParallelEnv, EzPickle):
@@ -153,6 +158,10 @@ class SwarmTaskAllocationEnv(ParallelEnv, EzPickle):
         return observations, reward_dict, terminations, truncations, infos
 
     def _infos(self, final: bool) -> dict[str, dict]:
+        """Per-robot infos: flat keys of arrays and scalars only (docs/design.md §7), so that
+        array-based wrappers (TorchRL's ``PettingZooWrapper``) read them. ``"full"`` gives the
+        same keys at every step, the episode summary included (its values so far); ``"lean"``
+        gives the summary after the last step only."""
         world = self.world
         if self.info_level == "full":
             neighbors, distances = world.neighbors()
@@ -160,25 +169,36 @@ class SwarmTaskAllocationEnv(ParallelEnv, EzPickle):
             terms = world.reward_terms
             pos, target, bound = world.robot_pos, world.robot_target.tolist(), world.robot_bound.tolist()
             travel, congestion, task = (terms[k].tolist() for k in ("travel", "congestion", "task"))
+            # TorchRL masks a categorical action spec with an "action_mask" info; for the
+            # continuous scores the valid tasks are no action mask, only "valid_tasks"
+            mask_key = ("action_mask",) if self.config.action_type == "discrete" else ()
             infos = {
                 agent: {"position": pos[i].copy(), "target": target[i], "bound": bound[i],
                         "neighbors": neighbors[i].copy(), "neighbor_distances": distances[i].copy(),
-                        "action_mask": mask.copy(),
-                        "reward_terms": {"travel": travel[i], "congestion": congestion[i],
-                                         "task": task[i]}}
+                        "valid_tasks": mask.copy(), **{key: mask.copy() for key in mask_key},
+                        "reward_travel": travel[i], "reward_congestion": congestion[i],
+                        "reward_task": task[i]}
                 for i, agent in enumerate(self.possible_agents)}
         else:
             infos = {agent: {} for agent in self.possible_agents}
-        if final:
-            utility = world.utility()
-            summary = {"total_utility": float(utility.sum()), "length": world.step_count,
-                       "bound_rate": float(world.robot_bound.mean()),
-                       "truncated": world.truncated}
-            for i, agent in enumerate(self.possible_agents):
-                infos[agent]["swarm_episode"] = {
-                    "utility": float(utility[i]), "bind_step": int(world.robot_bind_step[i]),
-                    "paid": bool(world.paid[i]), **summary}
+        if final or self.info_level == "full":
+            for agent, summary in zip(self.possible_agents, self._episode_summaries()):
+                infos[agent].update(summary)
         return infos
+
+    def _episode_summaries(self) -> list[dict[str, Any]]:
+        """Every robot's :data:`EPISODE_SUMMARY_KEYS` of the episode so far (after its last
+        step: of the episode)."""
+        world = self.world
+        utility = world.utility()
+        swarm = {"swarm_episode_total_utility": float(utility.sum()),
+                 "swarm_episode_length": int(world.step_count),
+                 "swarm_episode_bound_rate": float(world.robot_bound.mean()),
+                 "swarm_episode_truncated": bool(world.truncated)}
+        return [{"swarm_episode_utility": float(utility[i]),
+                 "swarm_episode_bind_step": int(world.robot_bind_step[i]),
+                 "swarm_episode_paid": bool(world.paid[i]), **swarm}
+                for i in range(len(self.possible_agents))]
 
     # ------------------------------------------------------------------ views
     def snapshot(self) -> WorldSnapshot:

@@ -1,9 +1,10 @@
 """``sb3-swarm quickstart``: the main job, end to end, on an embedded default.
 
-It trains LIA_MADDPG on N30-M5 through the rl_zoo3 launcher (:mod:`sb3_swarm.train`, with
-validation NATU against greedy every few thousand timesteps and ``best_model.zip`` by
-NATU), evaluates the best model with and without policy improvement (``+pi``) against the
-heuristic ladder on held-out scenarios (seeds from 100000), and writes into ``--out``:
+It trains LIA_MADDPG on N30-M5 through the rl_zoo3 launcher (:mod:`sb3_swarm.train`: DAgger
+imitation of the oracle, then RL fine-tuning, with validation NATU against greedy and
+local_auction every few thousand timesteps and ``best_model.zip`` by NATU), evaluates the
+best model with and without policy improvement (``+pi``) against the heuristic ladder on
+held-out scenarios (seeds from 100000), and writes into ``--out``:
 ``summary.md`` (the table, its legend, the budget, the wall-clock, how to reproduce),
 ``summary.csv``, ``scenarios.csv``, ``learning_curve.png``, ``episode.gif``, ``logs/`` (the
 launcher's run folder) and ``tb/`` (tensorboard). :data:`DESCRIPTION` is its ``--help``.
@@ -27,25 +28,28 @@ from sb3_swarm.evaluation.evaluate import HELD_OUT_FIRST_SEED
 
 PROG = "sb3-swarm quickstart"
 ENV = "N30-M5"
-#: The embedded training budget, in timesteps = robot transitions (3000 swarm steps x 30 robots).
-DEFAULT_TIMESTEPS = 90_000
+#: The embedded RL budget after imitation, in timesteps = robot transitions (1000 swarm steps x 30).
+DEFAULT_TIMESTEPS = 30_000
 DEFAULT_SCENARIOS = 30
 DEFAULT_VALIDATION_SCENARIOS = 10
 EVAL_POINTS = 15
-#: LIA_MADDPG's recommended hyperparameters: the N30-M5 entry of zoo_configs/lia_maddpg.yml,
-#: written out so that an installed package needs no zoo_configs/ (a test keeps the two equal).
-#: As in SB3, the class defaults are the paper's and the tuned values live in zoo_configs/.
+#: LIA_MADDPG's recommended recipe: the N30-M5 entry of zoo_configs/lia_maddpg_dagger.yml (DAgger
+#: imitation of the oracle, then RL fine-tuning), written out so that an installed package needs
+#: no zoo_configs/ (a test keeps the two equal). As in SB3, the class defaults are the paper's and
+#: the tuned values live in zoo_configs/.
 HYPERPARAMS: dict[str, Any] = {
     "policy": "MlpPolicy",
     "n_timesteps": DEFAULT_TIMESTEPS,
     "n_envs": 1,
-    "learning_rate": 1.0e-3,        # paper: critic Adam 1e-3
-    "actor_learning_rate": 2.0e-3,  # paper: actor Adam 2e-3
+    "learning_rate": 1.0e-3,        # critic, as the paper
+    "actor_learning_rate": 2.0e-4,  # 10x below the paper's 2e-3: fine-tuning
     "tau": 0.01,                    # paper: eta = 0.01
     "batch_size": 32,               # sampled swarm steps
     "gamma": 1.0,
     "n_steps": 25,
-    "learning_starts": 3000,        # timesteps: 100 swarm steps of random scores
+    "learning_starts": 300,         # timesteps: 10 swarm steps
+    "actor_learning_starts": 9000,  # 300 swarm steps of critic-only training first
+    "teacher_kl": 1.0,              # KL(imitation policy || actor), kickstarting
     "buffer_size": 100_000,
     "train_freq": 1,
     "gradient_steps": 1,
@@ -53,19 +57,22 @@ HYPERPARAMS: dict[str, Any] = {
     "exploration_epsilon": 0.02,
     "actor_update": "expected",     # tuned; the paper's straight-through Gumbel-softmax is weaker
     "gumbel_temperature": 0.3,
-    "policy_kwargs": "dict(hidden=128, n_hidden=2)",  # paper: 2 x 128
-    "env_kwargs": {"reward_mode": "utility", "phi3": 0.0},
+    "policy_kwargs": "dict(net_arch=[128, 128], actor_arch='set')",  # paper: 2 x 128
+    "imitation": {"teacher": "oracle", "scales": ["N30-M5", "N60-M10", "N45-M6"], "rounds": 3,
+                  "episodes": 6, "epochs": 2},
+    "env_kwargs": {"reward_mode": "difference", "phi3": 0.0, "max_tasks": 10},
 }
 DESCRIPTION = f"""\
 The main job, end to end: train LIA_MADDPG on {ENV} (30 robots, 5 tasks) with the
-recommended hyperparameters (those of zoo_configs/lia_maddpg.yml, embedded; written to
-OUT/hyperparams.yml), validating it every few thousand timesteps against the greedy
-heuristic; evaluate its best model with and without policy improvement (+pi) against the
-heuristics random, greedy, greedy_utility, local_auction, cbaa and oracle on held-out
-scenarios; write into OUT: summary.md (the table with its legend, the budget, the time and
-how to reproduce it), summary.csv, scenarios.csv, learning_curve.png, episode.gif, logs/
-(the models) and tb/ (tensorboard). Progress shows throughout: bars on a terminal, plain
-lines in a log. The default budget takes a few minutes on 2 CPU cores.
+recommended recipe (the N30-M5 entry of zoo_configs/lia_maddpg_dagger.yml, embedded; written
+to OUT/hyperparams.yml): DAgger imitation of the centralized oracle, then RL fine-tuning with
+a difference reward and a KL term to the imitation policy, validated every few thousand
+timesteps against greedy and local_auction; evaluate its best model with and without policy
+improvement (+pi) against the heuristics random, greedy, greedy_utility, local_auction, cbaa
+and oracle on held-out scenarios; write into OUT: summary.md (the table with its legend, the
+budget, the time and how to reproduce it), summary.csv, scenarios.csv, learning_curve.png,
+episode.gif, logs/ (the models) and tb/ (tensorboard). Progress shows throughout: bars on a
+terminal, plain lines in a log. The default budget takes a few minutes on 2 CPU cores.
 """
 #: What the ladder of heuristics says about a learned method (in summary.md).
 LADDER_NOTE = """\
@@ -87,8 +94,10 @@ def build_parser() -> argparse.ArgumentParser:
     p = OneLineParser(prog=PROG, description=DESCRIPTION)
     p.add_argument("--out", default="runs/quickstart", help="output folder")
     p.add_argument("--timesteps", type=int, default=DEFAULT_TIMESTEPS,
-                   help="training budget in timesteps = robot transitions (30 per swarm step)")
+                   help="RL budget after imitation, in timesteps = robot transitions (30 per swarm step)")
     p.add_argument("--seed", type=int, default=0, help="training seed")
+    p.add_argument("--imitation-episodes", type=int, default=None,
+                   help="DAgger episodes per round before RL (default: the recipe's; 0: RL only)")
     p.add_argument("--scenarios", type=int, default=DEFAULT_SCENARIOS,
                    help="held-out test scenarios, seeds from 100000")
     p.add_argument("--validation-scenarios", type=int, default=DEFAULT_VALIDATION_SCENARIOS,
@@ -98,6 +107,17 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--verbose", type=int, default=0,
                    help="training output beyond progress (0: none, 1: the launcher's)")
     return p
+
+
+def recipe(imitation_episodes: int | None = None) -> dict[str, Any]:
+    """:data:`HYPERPARAMS`, with ``imitation_episodes`` DAgger episodes per round (0: no
+    imitation, RL only; ``None``: the recipe's)."""
+    hyperparams = {**HYPERPARAMS, "imitation": dict(HYPERPARAMS["imitation"])}
+    if imitation_episodes == 0:
+        del hyperparams["imitation"]
+    elif imitation_episodes is not None:
+        hyperparams["imitation"]["episodes"] = imitation_episodes
+    return hyperparams
 
 
 # ---------------------------------------------------------------------- outputs
@@ -151,7 +171,8 @@ def _load_evaluations(run_dir: Path) -> dict[str, np.ndarray]:
 def quickstart(out: str | Path = "runs/quickstart", timesteps: int | None = None, seed: int = 0,
                scenarios: int = DEFAULT_SCENARIOS,
                validation_scenarios: int = DEFAULT_VALIDATION_SCENARIOS,
-               episode_steps: int | None = None, verbose: int = 0) -> dict[str, Any]:
+               episode_steps: int | None = None, verbose: int = 0,
+               imitation_episodes: int | None = None) -> dict[str, Any]:
     """Train, evaluate and report (see :data:`DESCRIPTION`); return the paths and summary.
 
     Raises :class:`KeyboardInterrupt` after Ctrl-C (the launcher has written a checkpoint).
@@ -167,20 +188,24 @@ def quickstart(out: str | Path = "runs/quickstart", timesteps: int | None = None
             raise QuickstartError(f"{name}={value!r}: must be an integer >= 1")
     if episode_steps is not None and episode_steps < 0:
         raise QuickstartError(f"episode_steps={episode_steps!r}: must be >= 0")
+    if imitation_episodes is not None and (not isinstance(imitation_episodes, int) or imitation_episodes < 0):
+        raise QuickstartError(f"imitation_episodes={imitation_episodes!r}: must be an integer >= 0")
+    hyperparams = recipe(imitation_episodes)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     start = time.perf_counter()
     conf = out / "hyperparams.yml"
     atomic_write_text(conf, "# LIA_MADDPG hyperparameters of sb3-swarm quickstart (the N30-M5 entry of "
                       "zoo_configs/lia_maddpg.yml)\n"
-                      + yaml.safe_dump({ENV: HYPERPARAMS}, sort_keys=False))
+                      + yaml.safe_dump({ENV: hyperparams}, sort_keys=False))
     eval_freq = max(timesteps // EVAL_POINTS, 1)
     argv = ["--algo", "lia_maddpg", "--env", ENV, "--conf", str(conf), "-n", str(timesteps),
             "--seed", str(seed), "-f", str(out / "logs"), "-tb", str(out / "tb"),
             "--eval-freq", str(eval_freq), "--eval-episodes", str(validation_scenarios),
             "--verbose", str(verbose), "--num-threads", "1",  # small nets: 1 thread is fastest
             "-P"]  # a bar on a terminal, plain lines in a log
-    print(f"[quickstart] training LIA_MADDPG on {ENV} for {timesteps} timesteps "
+    first = "DAgger imitation of the oracle, then " if "imitation" in hyperparams else ""
+    print(f"[quickstart] training LIA_MADDPG on {ENV}: {first}{timesteps} timesteps of RL "
           f"({timesteps // 30} swarm steps x 30 robots), validating every {eval_freq}", flush=True)
     result = train(argv)
     if result.interrupted:
@@ -190,8 +215,11 @@ def quickstart(out: str | Path = "runs/quickstart", timesteps: int | None = None
     model_path = best if best.is_file() else result.model_path
     evaluations = _load_evaluations(result.save_path)
     evaluated = _evaluate(model_path, scenarios, out)
+    steps = evaluations.get("timesteps", np.empty(0))
+    imitated = "imitation" in hyperparams and steps.size > 0 and steps[0] == 0
+    imitation_natu = float(evaluations["natu"][0]) if imitated else None
     curve = plot_learning_curve(evaluations, out / "learning_curve.png",
-                                title=f"LIA_MADDPG on {ENV}: validation NATU")
+                                title=f"LIA_MADDPG on {ENV}: validation NATU", imitation_natu=imitation_natu)
     print(f"[quickstart] recording a held-out episode of {model_path.name}", flush=True)
     from sb3_swarm.visuals import record_episode
 
@@ -211,9 +239,9 @@ def quickstart(out: str | Path = "runs/quickstart", timesteps: int | None = None
               else f"the final model `{model_path.name}`")
     atomic_write_text(paths["summary"], f"""# sb3-swarm quickstart: LIA_MADDPG on {ENV}
 
-- Training: {timesteps} timesteps ({timesteps // 30} swarm steps x 30 robots), seed {seed},
-  {train_seconds:.0f} s, with the recommended hyperparameters (`hyperparams.yml`: those of
-  `zoo_configs/lia_maddpg.yml`, e.g. `actor_update: expected`).
+- Training: {_imitation_line(hyperparams, imitation_natu)}{timesteps} timesteps of RL
+  ({timesteps // 30} swarm steps x 30 robots), seed {seed}, {train_seconds:.0f} s in all, with the
+  recommended recipe (`hyperparams.yml`: the N30-M5 entry of `zoo_configs/lia_maddpg_dagger.yml`).
 - Evaluated: {chosen},
   with and without policy improvement (`+pi`), against the heuristics.
 - Held-out test: {evaluated["title"].split(": ", 1)[1]}, {evaluated["seconds"]:.0f} s.
@@ -237,6 +265,16 @@ The training alone: `sb3-swarm train {" ".join(argv)}`
         print(f"  {paths[key]}")
     return {**paths, "table": evaluated["table"], "summary_rows": evaluated["summary"],
             "seconds": total_seconds}
+
+
+def _imitation_line(hyperparams: dict[str, Any], natu: float | None) -> str:
+    """The summary's words on the imitation phase ("" without one)."""
+    if "imitation" not in hyperparams:
+        return ""
+    settings = hyperparams["imitation"]
+    after = f"; validation NATU {natu:.3f} after it" if natu is not None else ""
+    return (f"DAgger imitation of the {settings.get('teacher', 'oracle')} ({settings['rounds']} rounds "
+            f"of {settings['episodes']} episodes at {', '.join(settings['scales'])}{after}), then ")
 
 
 def _evaluate(model_path: Path, scenarios: int, out: Path) -> dict[str, Any]:
@@ -265,7 +303,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     def run() -> None:
         args = build_parser().parse_args(argv)
         quickstart(args.out, args.timesteps, args.seed, args.scenarios, args.validation_scenarios,
-                   args.episode_steps, args.verbose)
+                   args.episode_steps, args.verbose, args.imitation_episodes)
 
     return run_entry(PROG, run)
 

@@ -80,7 +80,7 @@ class LIA_MADDPG(SwarmLoadMixin, JointReplayMixin, OffPolicyAlgorithm):
     :param priority_beta: importance-weight exponent
     :param stats_window_size: episodes averaged in the rollout logs
     :param tensorboard_log: tensorboard folder (None: no logging)
-    :param policy_kwargs: extra :class:`LIAPolicy` arguments (``hidden``, ``normalization``, ...)
+    :param policy_kwargs: extra :class:`LIAPolicy` arguments (``net_arch``, ``normalization``, ...)
     :param verbose: 0 silent, 1 info, 2 debug
     :param seed: random seed of the networks, the exploration and the buffer sampling
     :param device: torch device

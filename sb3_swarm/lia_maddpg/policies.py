@@ -262,11 +262,18 @@ class LIAPolicy(TargetActorCriticPolicy):
         Observation fields of the swarm (set by the algorithm from the env).
     actor_learning_rate
         Actor learning rate (the paper: 2e-3).
+    net_arch
+        SB3's ``net_arch``: a list ``[width] * depth`` sets what ``hidden`` and ``n_hidden``
+        set; ``dict(pi=[...], qf=[...])`` the actor's and the critic's sizes apart
+        (:mod:`sb3_swarm.common.net_arch`). Give it or the keywords below.
     hidden, n_hidden
-        Width and depth of actor and critic (the paper: 2 x 128).
+        Width and depth of the critic, and depth of the actor (the paper: 2 x 128; ``None``:
+        128 and 2).
     actor_hidden
         Width of the actor; ``None``: 64 for the ``per_task`` and ``set`` actors (they run once
         per task slot, so they cost ``max_tasks`` times a flat one), ``hidden`` for ``mlp``.
+    actor_n_hidden
+        Depth of the actor; ``None``: ``n_hidden``.
     normalization
         ``"layer"`` or ``"batch"``.
     actor_arch
@@ -285,7 +292,8 @@ class LIAPolicy(TargetActorCriticPolicy):
 
     def __init__(self, observation_space: spaces.Box, action_space: spaces.Box,
                  lr_schedule: Schedule, max_tasks: int, obs_alpha: int,
-                 actor_learning_rate: float = 2e-3, hidden: int = 128, n_hidden: int = 2,
+                 actor_learning_rate: float = 2e-3, hidden: int | None = None,
+                 n_hidden: int | None = None,
                  actor_hidden: int | None = None, normalization: str = "layer", actor_arch: str = "per_task",
                  critic_input: str = "lia", critic_obs: str = "full", lia_alpha: int = 10,
                  lia_beta: float = -1.0, min_distance: float = 1e-3, n_robots: int | None = None,
@@ -293,11 +301,13 @@ class LIAPolicy(TargetActorCriticPolicy):
                  optimizer_kwargs: dict[str, Any] | None = None,
                  critic_task_features: bool = True,
                  critic_competition: bool | None = None,
-                 bind_distance: float = DEFAULT_BIND_DISTANCE) -> None:
+                 bind_distance: float = DEFAULT_BIND_DISTANCE, actor_n_hidden: int | None = None,
+                 net_arch: list[int] | dict[str, list[int]] | None = None) -> None:
         super().__init__(observation_space, action_space, max_tasks, obs_alpha, actor_learning_rate,
                          hidden, n_hidden, actor_hidden, normalization, lia_alpha, lia_beta,
                          min_distance, optimizer_class, optimizer_kwargs, squash_output=True,
-                         bind_distance=bind_distance)
+                         bind_distance=bind_distance, actor_n_hidden=actor_n_hidden,
+                         net_arch=net_arch)
         self.actor_arch, self.critic_input, self.critic_obs = actor_arch, critic_input, critic_obs
         self.critic_task_features, self.critic_competition = critic_task_features, critic_competition
         self.n_robots = n_robots if critic_input == "joint" else None
@@ -305,7 +315,7 @@ class LIAPolicy(TargetActorCriticPolicy):
 
     def _make_actor(self, obs_dim: int) -> SwarmActor:
         width = self.actor_hidden or (64 if self.actor_arch != "mlp" else self.hidden)
-        return SwarmActor(self.view, obs_dim, width, self.n_hidden, self.normalization,
+        return SwarmActor(self.view, obs_dim, width, self.actor_depth, self.normalization,
                           self.actor_arch)
 
     def _make_critic(self, obs_dim: int) -> LIACritic:

@@ -136,13 +136,14 @@ class LINDAPolicy(QMIXPolicy):
     """
 
     def __init__(self, observation_space: spaces.Box, action_space: spaces.Discrete,
-                 lr_schedule: Schedule, max_tasks: int, obs_alpha: int, hidden: int = 128,
-                 n_hidden: int = 2, q_arch: str = "per_task", normalization: str = "layer",
+                 lr_schedule: Schedule, max_tasks: int, obs_alpha: int, hidden: int | None = None,
+                 n_hidden: int | None = None, q_arch: str = "per_task", normalization: str = "layer",
                  state_embed: int = 64, mixing_embed: int = 32, hypernet_embed: int = 64,
                  awareness_dim: int = 4, awareness_hidden: int = 64, kl_coefficient: float = 1e-3,
                  optimizer_class: type[th.optim.Optimizer] = th.optim.Adam,
                  optimizer_kwargs: dict[str, Any] | None = None,
-                 bind_distance: float = DEFAULT_BIND_DISTANCE) -> None:
+                 bind_distance: float = DEFAULT_BIND_DISTANCE,
+                 net_arch: list[int] | None = None) -> None:
         if obs_alpha < 1:
             raise ValueError("LINDA builds awareness of the neighbours in the observation: the "
                              f"env needs alpha >= 1, got alpha={obs_alpha}")
@@ -153,7 +154,8 @@ class LINDAPolicy(QMIXPolicy):
         self.kl_coefficient = kl_coefficient
         super().__init__(observation_space, action_space, lr_schedule, max_tasks, obs_alpha,
                          hidden, n_hidden, q_arch, normalization, state_embed, mixing_embed,
-                         hypernet_embed, optimizer_class, optimizer_kwargs, bind_distance)
+                         hypernet_embed, optimizer_class, optimizer_kwargs, bind_distance,
+                         net_arch=net_arch)
 
     def _make_q_net(self) -> AwareQNetwork:
         return AwareQNetwork(self.view, self.obs_dim, self.hidden, self.n_hidden,

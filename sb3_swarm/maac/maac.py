@@ -65,7 +65,7 @@ class MAAC(SwarmLoadMixin, JointReplayMixin, OffPolicyAlgorithm):
     :param max_grad_norm: gradient clipping of actor and critic
     :param stats_window_size: episodes averaged in the rollout logs
     :param tensorboard_log: tensorboard folder (None: no logging)
-    :param policy_kwargs: extra :class:`MAACPolicy` arguments (``hidden``, ``actor_hidden``, ...)
+    :param policy_kwargs: extra :class:`MAACPolicy` arguments (``net_arch``, ``hidden``, ``actor_hidden``...)
     :param verbose: 0 silent, 1 info, 2 debug
     :param seed: random seed of the networks, the action sampling and the buffer sampling
     :param device: torch device

@@ -32,6 +32,8 @@ from sb3_swarm.common.torch_layers import MASKED_LOGIT, ResidualMLP, SwarmActor
 from sb3_swarm.lia import nearest_robots, pairwise_distances, related_set
 
 ATTENTIONS = ("dense", "lia")
+#: Width of the per-task actor where neither ``actor_hidden`` nor ``net_arch["pi"]`` sets it.
+DEFAULT_ACTOR_HIDDEN = 64
 #: Attention logit of a robot outside the set attended to (finite: no NaN in empty rows).
 OUTSIDE = -1e9
 
@@ -229,10 +231,17 @@ class MAACPolicy(TargetActorCriticPolicy):
         Observation fields of the swarm (set by the algorithm from the env).
     actor_learning_rate
         Actor learning rate (the paper: 2e-3).
+    net_arch
+        SB3's ``net_arch``: a list ``[width] * depth`` sets what ``hidden`` and ``n_hidden``
+        set; ``dict(pi=[...], qf=[...])`` the actor's and the critic's sizes apart
+        (:mod:`sb3_swarm.common.net_arch`). Give it or the keywords below.
     hidden, n_hidden
-        Width and depth of the critic (the paper: 2 x 128).
+        Width and depth of the critic's Q head (the paper: 2 x 128; ``None``: 128 and 2), and
+        depth of the actor.
     actor_hidden
-        Width of the per-task actor (it runs once per task slot).
+        Width of the per-task actor (it runs once per task slot; ``None``: 64).
+    actor_n_hidden
+        Depth of the actor; ``None``: ``n_hidden``.
     normalization
         ``"layer"`` or ``"batch"`` (the residual networks' normalisation).
     attention, attention_heads, lia_alpha, lia_beta, min_distance
@@ -243,21 +252,26 @@ class MAACPolicy(TargetActorCriticPolicy):
 
     def __init__(self, observation_space: spaces.Box, action_space: spaces.Discrete,
                  lr_schedule: Schedule, max_tasks: int, obs_alpha: int,
-                 actor_learning_rate: float = 2e-3, hidden: int = 128, n_hidden: int = 2,
-                 actor_hidden: int = 64, normalization: str = "layer", attention: str = "dense",
+                 actor_learning_rate: float = 2e-3, hidden: int | None = None,
+                 n_hidden: int | None = None,
+                 actor_hidden: int | None = None, normalization: str = "layer", attention: str = "dense",
                  attention_heads: int = 4, lia_alpha: int = 10, lia_beta: float = -1.0,
                  min_distance: float = 1e-3,
                  optimizer_class: type[th.optim.Optimizer] = th.optim.Adam,
                  optimizer_kwargs: dict[str, Any] | None = None,
-                 bind_distance: float = DEFAULT_BIND_DISTANCE) -> None:
+                 bind_distance: float = DEFAULT_BIND_DISTANCE, actor_n_hidden: int | None = None,
+                 net_arch: list[int] | dict[str, list[int]] | None = None) -> None:
         super().__init__(observation_space, action_space, max_tasks, obs_alpha, actor_learning_rate,
                          hidden, n_hidden, actor_hidden, normalization, lia_alpha, lia_beta,
-                         min_distance, optimizer_class, optimizer_kwargs, bind_distance=bind_distance)
+                         min_distance, optimizer_class, optimizer_kwargs, bind_distance=bind_distance,
+                         actor_n_hidden=actor_n_hidden, net_arch=net_arch)
+        if self.actor_hidden is None:
+            self.actor_hidden = DEFAULT_ACTOR_HIDDEN
         self.attention, self.attention_heads = attention, attention_heads
         self._build(lr_schedule)
 
     def _make_actor(self, obs_dim: int) -> SwarmActor:
-        return SwarmActor(self.view, obs_dim, self.actor_hidden, self.n_hidden, self.normalization,
+        return SwarmActor(self.view, obs_dim, self.actor_hidden, self.actor_depth, self.normalization,
                           "per_task")
 
     def _make_critic(self, obs_dim: int) -> AttentionCritic:

@@ -178,7 +178,7 @@ class MAPPO(SwarmLoadMixin, PPO):
         choices a random value function would otherwise undo)
     :param stats_window_size: episodes averaged in the rollout logs
     :param tensorboard_log: tensorboard folder (None: no logging)
-    :param policy_kwargs: extra :class:`MAPPOPolicy` arguments (``hidden``, ``actor_arch``, ...)
+    :param policy_kwargs: extra :class:`MAPPOPolicy` arguments (``net_arch``, ``hidden``, ``actor_arch``, ...)
     :param verbose: 0 silent, 1 info, 2 debug
     :param seed: random seed
     :param device: torch device

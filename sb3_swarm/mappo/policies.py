@@ -26,6 +26,7 @@ from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.type_aliases import Schedule
 from torch import nn
 
+from sb3_swarm.common.net_arch import resolve_net_arch
 from sb3_swarm.common.observation import DEFAULT_BIND_DISTANCE, ObservationView
 from sb3_swarm.common.torch_layers import MASKED_LOGIT, ResidualMLP, SwarmActor
 from sb3_swarm.lia import aggregate, lia_weights, pairwise_distances, related_set
@@ -107,11 +108,18 @@ class MAPPOPolicy(BasePolicy):
     centralized_value
         ``"global"`` (MAPPO: pooled mean and max of the copy's observations) or ``"lia"``
         (LIA_MAPPO: LIA aggregates of the related robots).
+    net_arch
+        SB3's ``net_arch``: a list ``[width] * depth`` sets what ``hidden`` and ``n_hidden``
+        set; ``dict(pi=[...], vf=[...])`` the actor's and the value head's sizes apart
+        (:mod:`sb3_swarm.common.net_arch`). Give it or the keywords below.
     hidden, n_hidden
-        Width and depth of the value head (and of the ``mlp`` actor).
+        Width and depth of the value head (``None``: 128 and 2), the actor's depth (and the
+        ``mlp`` actor's width).
     actor_hidden
         Width of the actor; ``None``: 64 for ``per_task`` and ``set`` (they run once per task
         slot), ``hidden`` for ``mlp``.
+    actor_n_hidden
+        Depth of the actor; ``None``: ``n_hidden``.
     actor_arch
         ``"per_task"`` (one shared scorer per task slot: transfers across M), ``"set"`` (plus a
         set encoder of the neighbours relative to each task) or ``"mlp"``; see ``SwarmActor``.
@@ -127,14 +135,16 @@ class MAPPOPolicy(BasePolicy):
 
     def __init__(self, observation_space: spaces.Box, action_space: spaces.Discrete,
                  lr_schedule: Schedule, max_tasks: int, obs_alpha: int,
-                 centralized_value: str = "global", hidden: int = 128, n_hidden: int = 2,
+                 centralized_value: str = "global", hidden: int | None = None,
+                 n_hidden: int | None = None,
                  actor_hidden: int | None = None, actor_arch: str = "per_task",
                  normalization: str = "layer", lia_alpha: int = 10, lia_beta: float = -1.0,
                  min_distance: float = 1e-3, value_norm_beta: float = 0.95,
                  use_sde: bool = False,
                  optimizer_class: type[th.optim.Optimizer] = th.optim.Adam,
                  optimizer_kwargs: dict[str, Any] | None = None,
-                 bind_distance: float = DEFAULT_BIND_DISTANCE) -> None:
+                 bind_distance: float = DEFAULT_BIND_DISTANCE, actor_n_hidden: int | None = None,
+                 net_arch: list[int] | dict[str, list[int]] | None = None) -> None:
         if use_sde:
             raise ValueError("use_sde is for continuous actions; MAPPO's actions are discrete")
         if not isinstance(action_space, spaces.Discrete) or int(action_space.n) != max_tasks:
@@ -147,16 +157,21 @@ class MAPPOPolicy(BasePolicy):
                          optimizer_kwargs=optimizer_kwargs)
         self.max_tasks, self.obs_alpha = max_tasks, obs_alpha
         self.centralized_value = centralized_value
-        self.hidden, self.n_hidden, self.actor_hidden = hidden, n_hidden, actor_hidden
+        sizes = resolve_net_arch(net_arch, critic_key="vf", policy=type(self).__name__,
+                                 hidden=hidden, n_hidden=n_hidden, actor_hidden=actor_hidden,
+                                 actor_n_hidden=actor_n_hidden)
+        self.hidden, self.n_hidden, self.actor_hidden = sizes.hidden, sizes.n_hidden, sizes.actor_hidden
+        self.actor_n_hidden = sizes.actor_n_hidden
         self.actor_arch, self.normalization = actor_arch, normalization
         self.lia_alpha, self.lia_beta, self.min_distance = lia_alpha, lia_beta, min_distance
         self.value_norm_beta = value_norm_beta
         self.view = ObservationView(max_tasks, obs_alpha, observation_space.shape[0], bind_distance)
         obs_dim = observation_space.shape[0]
-        width = actor_hidden or (64 if actor_arch != "mlp" else hidden)
-        self.actor = SwarmActor(self.view, obs_dim, width, n_hidden, normalization, actor_arch)
+        width = self.actor_hidden or (64 if actor_arch != "mlp" else self.hidden)
+        self.actor = SwarmActor(self.view, obs_dim, width, sizes.actor_depth, normalization, actor_arch)
         self.context_dim = context_size(centralized_value, obs_dim, max_tasks)
-        self.value_net = ResidualMLP(obs_dim + self.context_dim, 1, hidden, n_hidden, normalization)
+        self.value_net = ResidualMLP(obs_dim + self.context_dim, 1, self.hidden, self.n_hidden,
+                                     normalization)
         self.value_normalizer = ValueNormalizer(value_norm_beta)
         self.action_dist = CategoricalDistribution(max_tasks)
         self.optimizer = optimizer_class(self.parameters(), lr=lr_schedule(1), **self.optimizer_kwargs)
@@ -166,7 +181,8 @@ class MAPPOPolicy(BasePolicy):
         data.update(max_tasks=self.max_tasks, obs_alpha=self.obs_alpha,
                     centralized_value=self.centralized_value, hidden=self.hidden,
                     n_hidden=self.n_hidden, actor_hidden=self.actor_hidden,
-                    actor_arch=self.actor_arch, normalization=self.normalization,
+                    actor_n_hidden=self.actor_n_hidden, actor_arch=self.actor_arch,
+                    normalization=self.normalization,
                     lia_alpha=self.lia_alpha, lia_beta=self.lia_beta,
                     min_distance=self.min_distance, value_norm_beta=self.value_norm_beta,
                     bind_distance=self.view.bind_distance,

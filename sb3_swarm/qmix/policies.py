@@ -16,6 +16,7 @@ from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.type_aliases import Schedule
 from torch import nn
 
+from sb3_swarm.common.net_arch import resolve_net_arch
 from sb3_swarm.common.observation import DEFAULT_BIND_DISTANCE, ObservationView
 from sb3_swarm.common.torch_layers import ResidualMLP
 
@@ -114,8 +115,12 @@ class QMIXPolicy(BasePolicy):
         Learning-rate schedule (one Adam over agent network and mixer).
     max_tasks, obs_alpha
         Observation fields of the swarm (set by the algorithm from the env).
+    net_arch
+        SB3's ``net_arch`` of the agent network, a list ``[width] * depth`` (as DQN's: the
+        policy has one network), the same as ``hidden=width, n_hidden=depth``
+        (:mod:`sb3_swarm.common.net_arch`). Give it or ``hidden`` / ``n_hidden``.
     hidden, n_hidden
-        Width and depth of the agent network (2 x 128 as the paper's networks).
+        Width and depth of the agent network (``None``: 2 x 128 as the paper's networks).
     q_arch
         ``"per_task"`` (one shared scorer per task slot) or ``"mlp"``.
     normalization
@@ -125,19 +130,22 @@ class QMIXPolicy(BasePolicy):
     """
 
     def __init__(self, observation_space: spaces.Box, action_space: spaces.Discrete,
-                 lr_schedule: Schedule, max_tasks: int, obs_alpha: int, hidden: int = 128,
-                 n_hidden: int = 2, q_arch: str = "per_task", normalization: str = "layer",
+                 lr_schedule: Schedule, max_tasks: int, obs_alpha: int, hidden: int | None = None,
+                 n_hidden: int | None = None, q_arch: str = "per_task", normalization: str = "layer",
                  state_embed: int = 64, mixing_embed: int = 32, hypernet_embed: int = 64,
                  optimizer_class: type[th.optim.Optimizer] = th.optim.Adam,
                  optimizer_kwargs: dict[str, Any] | None = None,
-                 bind_distance: float = DEFAULT_BIND_DISTANCE) -> None:
+                 bind_distance: float = DEFAULT_BIND_DISTANCE,
+                 net_arch: list[int] | None = None) -> None:
         if not isinstance(action_space, spaces.Discrete) or int(action_space.n) != max_tasks:
             raise ValueError(f"QMIX needs Discrete({max_tasks}) actions (action_type='discrete'), "
                              f"got {action_space}")
         super().__init__(observation_space, action_space, optimizer_class=optimizer_class,
                          optimizer_kwargs=optimizer_kwargs)
         self.max_tasks, self.obs_alpha = max_tasks, obs_alpha
-        self.hidden, self.n_hidden, self.q_arch = hidden, n_hidden, q_arch
+        sizes = resolve_net_arch(net_arch, critic_key=None, policy=type(self).__name__,
+                                 hidden=hidden, n_hidden=n_hidden)
+        self.hidden, self.n_hidden, self.q_arch = sizes.hidden, sizes.n_hidden, q_arch
         self.normalization = normalization
         self.state_embed, self.mixing_embed = state_embed, mixing_embed
         self.hypernet_embed = hypernet_embed

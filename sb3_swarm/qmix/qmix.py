@@ -61,7 +61,7 @@ class QMIX(SwarmLoadMixin, JointReplayMixin, OffPolicyAlgorithm):
     :param max_grad_norm: gradient-norm clip (QMIX: 10)
     :param stats_window_size: episodes averaged in the rollout logs
     :param tensorboard_log: tensorboard folder (None: no logging)
-    :param policy_kwargs: extra :class:`QMIXPolicy` arguments (``hidden``, ``q_arch``, ...)
+    :param policy_kwargs: extra :class:`QMIXPolicy` arguments (``net_arch``, ``hidden``, ``q_arch``, ...)
     :param verbose: 0 silent, 1 info, 2 debug
     :param seed: random seed of the networks, the exploration and the buffer sampling
     :param device: torch device

@@ -69,13 +69,12 @@ class SwarmVecMonitor(VecMonitor):
     def _write_row(self, copy: int, info: dict[str, Any]) -> None:
         if self.swarm_writer is None:
             return
-        summary = info.get("swarm_episode", {})
         length = int(self.swarm_lengths[copy])
         self.swarm_writer.write_row({
             "r": round(float(self.swarm_returns[copy]), 6), "l": length,
             "t": round(time.time() - self.t_start, 6), "timesteps": length * self.n_robots,
-            "utility": round(float(summary.get("total_utility", np.nan)), 6),
-            "bound_rate": round(float(summary.get("bound_rate", np.nan)), 6)})
+            "utility": round(float(info.get("swarm_episode_total_utility", np.nan)), 6),
+            "bound_rate": round(float(info.get("swarm_episode_bound_rate", np.nan)), 6)})
 
     def close(self) -> None:
         super().close()
