@@ -33,6 +33,30 @@ def test_learns_a_few_hundred_steps(cls):
     assert model.swarm_metadata["algo"] == expected and ALGORITHMS[expected].cls is cls
 
 
+@pytest.mark.parametrize("cls", ALGOS)
+def test_free_robot_targets_and_summed_q_head_equal_the_all_robot_formulas(cls):
+    model = cls("MlpPolicy", tiny_env(n=6, n_swarms=2), seed=0, **TINY)
+    model.learn(300)
+    data = model.replay_buffer.sample(16)
+    next_obs, policy = data.next_observations.clone(), model.policy
+    next_obs[:, ::2, 5] = 0.0  # every other robot bound: its rows are skipped
+    data = data._replace(next_observations=next_obs)
+    th.manual_seed(1)
+    fast = model._target_q(data)
+    th.manual_seed(1)
+    with th.no_grad():  # the soft target of every robot, the critic on the concatenated input
+        log_probs = policy.log_probs(model.actor_target, next_obs)
+        next_actions = model._effective(next_obs, policy.sample(log_probs))
+        mixed, tasks = model.critic_target.context(next_obs, next_actions)
+        rows = th.cat([mixed[..., None, :].expand(*tasks.shape[:-1], -1), tasks], -1)
+        next_q = model.critic_target.q_head(rows)[..., 0]
+        next_v = (log_probs.exp() * (next_q - model.ent_coef * log_probs)).sum(-1)
+        continues = model.view.free(next_obs).float() * (1.0 - data.terminated[:, None])
+        slow = data.rewards + data.discounts[:, None] * continues * next_v
+    th.testing.assert_close(fast, slow)
+    th.testing.assert_close(model.critic_target.score(mixed, tasks), next_q)  # with gradients
+
+
 def test_bound_robots_act_on_their_target_and_padded_tasks_are_never_chosen():
     env = tiny_env(n=4, m=2, max_tasks=4)
     model = MAAC("MlpPolicy", env, seed=0, **TINY)

@@ -10,6 +10,7 @@ from sb3_swarm.evaluation import ModelPolicy, evaluate_methods
 from sb3_swarm.linda_qmix import LINDA_QMIX
 from sb3_swarm.linda_qmix.policies import neighbor_indices
 from sb3_swarm.qmix import QMIX, MonotonicMixer
+from sb3_swarm.qmix.policies import masked_q
 
 ALGOS = [QMIX, LINDA_QMIX]
 TINY = {"learning_starts": 40, "batch_size": 8, "target_update_interval": 40,
@@ -69,6 +70,23 @@ def test_q_of_given_actions_is_the_full_q_at_those_actions(cls, q_arch):
         full = model.policy.q_net(obs)
         th.testing.assert_close(model.policy.q_net(obs, actions=actions),
                                 full.gather(-1, actions[..., None])[..., 0])
+
+
+@pytest.mark.parametrize("cls", ALGOS)
+def test_double_q_and_summed_input_layer_equal_the_plain_networks(cls):
+    env = tiny_env(n=7, m=3)
+    model = cls("MlpPolicy", env, seed=0, **TINY)
+    obs = th.as_tensor(env.reset())[None].repeat(300, 1, 1)  # in slices of SCORE_ROWS rows
+    policy, q_net = model.policy, model.policy.q_net
+    with th.no_grad():
+        greedy = masked_q(policy.view, obs, q_net(obs)).argmax(-1)
+        th.testing.assert_close(policy.double_q(obs), policy.q_net_target(obs, actions=greedy))
+        if cls is LINDA_QMIX:  # the awareness term of the input layer, once per robot
+            _, mean, _, valid = q_net.awareness(obs)
+            extra = (mean * valid[..., None]).flatten(-2)
+            inputs = policy.view.per_task(obs)
+            plain = q_net.q.net(th.cat([inputs, extra[..., None, :].expand(*inputs.shape[:-1], -1)], -1))
+            th.testing.assert_close(q_net(obs), plain[..., 0])
 
 
 @pytest.mark.parametrize("cls", ALGOS)
@@ -135,7 +153,7 @@ def test_linda_neighbour_slots_are_the_worlds_neighbours():
     world_neighbors, _ = env.unwrapped.worlds()[0].neighbors()
     np.testing.assert_array_equal(neighbor_indices(model.policy.view, obs)[0].numpy(),
                                   world_neighbors)
-    q, kl = model.policy.training_q(obs, th.zeros(1, 9, dtype=th.long))
+    q, kl = model.policy.training_q(obs, th.zeros(1, 9, dtype=th.long), model.view.free(obs))
     assert q.shape == (1, 9) and kl.item() >= 0.0
     with pytest.raises(ValueError, match="alpha >= 1"):
         LINDA_QMIX("MlpPolicy", tiny_env(alpha=0))

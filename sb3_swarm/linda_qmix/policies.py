@@ -90,33 +90,40 @@ class AwareQNetwork(nn.Module):
         mean, log_std = gaussian(self.encoder_out(hidden))
         return own, mean, log_std, valid
 
-    def q_values(self, obs: th.Tensor, awareness: th.Tensor, valid: th.Tensor,
-                 actions: th.Tensor | None = None) -> th.Tensor:
-        """Q-values (as :class:`AgentQNetwork`) given (..., alpha, d) awareness vectors."""
-        return self.q(obs, (awareness * valid[..., None]).flatten(-2), actions)
+    def per_task(self, obs: th.Tensor) -> th.Tensor | None:
+        """The agent network's per-task features of ``obs`` (:meth:`AgentQNetwork.per_task`)."""
+        return self.q.per_task(obs)
 
-    def forward(self, obs: th.Tensor, actions: th.Tensor | None = None) -> th.Tensor:
+    def q_values(self, obs: th.Tensor, awareness: th.Tensor, valid: th.Tensor,
+                 actions: th.Tensor | None = None, per_task: th.Tensor | None = None) -> th.Tensor:
+        """Q-values (as :class:`AgentQNetwork`) given (..., alpha, d) awareness vectors."""
+        return self.q(obs, (awareness * valid[..., None]).flatten(-2), actions, per_task)
+
+    def forward(self, obs: th.Tensor, actions: th.Tensor | None = None,
+                per_task: th.Tensor | None = None) -> th.Tensor:
         """Q-values with the mean awareness (acting and targets)."""
         _, mean, _, valid = self.awareness(obs)
-        return self.q_values(obs, mean, valid, actions)
+        return self.q_values(obs, mean, valid, actions, per_task)
 
-    def awareness_kl(self, obs: th.Tensor, own: th.Tensor, mean: th.Tensor,
+    def awareness_kl(self, obs: th.Tensor, free: th.Tensor, own: th.Tensor, mean: th.Tensor,
                      log_std: th.Tensor, valid: th.Tensor) -> th.Tensor:
         """Mean ``KL(p(c_ik | o_i) || q(c_ik | o_i, o_k))`` over the valid neighbour slots of
-        the free robots of (B, N, obs_dim) swarm steps (outputs of :meth:`awareness`)."""
-        nearest = neighbor_indices(self.view, obs)
-        n, k = obs.shape[1], nearest.shape[-1]
-        teammates = self.inference_teammate(th.relu(self.teammate(obs)))  # once per robot
+        the ``free`` robots of (B, N, obs_dim) swarm steps (``own`` ... ``valid``: outputs of
+        :meth:`awareness` on ``obs[free]``; the neighbours k are any robots)."""
+        n = obs.shape[1]
         # flat rows, so that the backward pass scatters into (B N, H), not (B, N, N, H)
-        rows = nearest + n * th.arange(obs.shape[0], device=obs.device)[:, None, None]
-        slots, _ = neighbor_slots(self.view, obs)
-        hidden = th.relu(self.inference_own(own)[:, :, None] + teammates.flatten(0, 1)[rows]
-                         + self.inference_slot(slots[:, :, :k]))
+        nearest = neighbor_indices(self.view, obs)
+        rows = (nearest + n * th.arange(obs.shape[0], device=obs.device)[:, None, None])[free]
+        k = rows.shape[-1]
+        teammates = self.inference_teammate(th.relu(self.teammate(obs)))  # once per robot
+        slots, _ = neighbor_slots(self.view, obs[free])
+        hidden = th.relu(self.inference_own(own)[:, None] + teammates.flatten(0, 1)[rows]
+                         + self.inference_slot(slots[:, :k]))
         q_mean, q_log_std = gaussian(self.inference_out(hidden))
-        p_mean, p_log_std = mean[:, :, :k], log_std[:, :, :k]
+        p_mean, p_log_std = mean[:, :k], log_std[:, :k]
         kl = (q_log_std - p_log_std + ((2 * p_log_std).exp() + (p_mean - q_mean).pow(2))
               / (2 * (2 * q_log_std).exp()) - 0.5).sum(-1)
-        weight = valid[:, :, :k].float() * self.view.free(obs)[..., None].float()
+        weight = valid[:, :k].float()
         return (kl * weight).sum() / weight.sum().clamp_min(1.0)
 
 
@@ -168,13 +175,18 @@ class LINDAPolicy(QMIXPolicy):
                     kl_coefficient=self.kl_coefficient)
         return data
 
-    def training_q(self, obs: th.Tensor, actions: th.Tensor) -> tuple[th.Tensor, th.Tensor]:
-        """Q-values of ``actions`` with sampled awareness (reparameterised), and the weighted
-        awareness KL."""
-        own, mean, log_std, valid = self.q_net.awareness(obs)
-        sample = mean + log_std.exp() * th.randn_like(mean)
-        kl = self.q_net.awareness_kl(obs, own, mean, log_std, valid)
-        return self.q_net.q_values(obs, sample, valid, actions), self.kl_coefficient * kl
+    def training_q(self, obs: th.Tensor, actions: th.Tensor,
+                   free: th.Tensor) -> tuple[th.Tensor, th.Tensor]:
+        """(B, N) Q-values of ``actions`` with sampled awareness (reparameterised) for the
+        ``free`` robots (the bound get 0), and the weighted awareness KL; one noise draw per
+        robot and neighbour slot of the batch."""
+        rows = obs[free]
+        own, mean, log_std, valid = self.q_net.awareness(rows)
+        noise = th.randn(*free.shape, *mean.shape[1:], dtype=mean.dtype, device=mean.device)[free]
+        kl = self.q_net.awareness_kl(obs, free, own, mean, log_std, valid)
+        chosen = self.q_net.q_values(rows, mean + log_std.exp() * noise, valid, actions[free])
+        q = chosen.new_zeros(free.shape).index_put(free.nonzero(as_tuple=True), chosen)
+        return q, self.kl_coefficient * kl
 
 
 MlpPolicy = LINDAPolicy

@@ -30,7 +30,7 @@ from sb3_swarm.common.env_config import swarm_config_of
 from sb3_swarm.common.loading import SwarmLoadMixin
 from sb3_swarm.common.torch_layers import SwarmActor
 from sb3_swarm.envs.config import SwarmConfig
-from sb3_swarm.maac.policies import ATTENTIONS, AttentionCritic, MAACPolicy
+from sb3_swarm.maac.policies import ATTENTIONS, AttentionCritic, MAACPolicy, log_softmax_of
 
 SelfMAAC = TypeVar("SelfMAAC", bound="MAAC")
 
@@ -169,57 +169,87 @@ class MAAC(SwarmLoadMixin, JointReplayMixin, OffPolicyAlgorithm):
         """(B, N) task each robot acts on: its choice if free, else its target."""
         return th.where(self.view.free(obs), choices, self.view.own_target(obs))
 
+    @th.no_grad()
+    def _target_q(self, data: JointSamples) -> th.Tensor:
+        """(B, N) soft TD targets; the target actor and the Q head run for the robots free at
+        the next step (a robot that binds earns nothing more: its own episode ends there),
+        the target critic's attention over every robot."""
+        next_obs = data.next_observations
+        free = self.view.free(next_obs)
+        index = free.nonzero(as_tuple=True)
+        per_task = self.view.per_task(next_obs)
+        log_probs = self.policy.log_probs(self.actor_target, next_obs[free], per_task[free])
+        choices = self.policy.sample(log_probs.new_zeros(*free.shape, log_probs.shape[-1])
+                                     .index_put(index, log_probs))  # one draw per robot
+        mixed, tasks = self.critic_target.context(next_obs, self._effective(next_obs, choices), per_task)
+        next_q = self.critic_target.score(mixed[free], tasks[free])
+        next_v = th.zeros_like(data.rewards).index_put(
+            index, (log_probs.exp() * (next_q - self.ent_coef * log_probs)).sum(-1))
+        return data.rewards + data.discounts[:, None] * (1.0 - data.terminated[:, None]) * next_v
+
+    def _critic_step(self, obs: th.Tensor, actions: th.Tensor, per_task: th.Tensor,
+                     target_q: th.Tensor, free: th.Tensor, n_free: th.Tensor) -> tuple[float, float]:
+        """One critic update on the Q of the taken actions only; returns loss and mean Q."""
+        mixed, tasks = self.critic.context(obs, actions, per_task)
+        chosen = tasks.gather(-2, actions[..., None, None].expand(-1, -1, 1, tasks.shape[-1]))
+        q = self.critic.score(mixed, chosen)[..., 0]
+        critic_loss = (free * (q - target_q).pow(2)).sum() / n_free
+        self.critic.optimizer.zero_grad()
+        critic_loss.backward()
+        th.nn.utils.clip_grad_norm_(self.critic.parameters(), self.max_grad_norm)
+        self.critic.optimizer.step()
+        return critic_loss.item(), ((q * free).sum() / n_free).item()
+
+    def _actor_step(self, obs: th.Tensor, per_task: th.Tensor, free: th.Tensor,
+                    n_free: th.Tensor) -> tuple[float, float]:
+        """One actor update on the counterfactual advantage (the critic after its step, its
+        Q head on the free robots); one actor pass gives the policy and the logits of the
+        regularisation. Returns loss and mean entropy."""
+        logits = self.actor.logits(obs, per_task)
+        log_probs = log_softmax_of(logits)
+        mask = free > 0
+        with th.no_grad():
+            probs = log_probs.exp()
+            sampled = self._effective(obs, self.policy.sample(log_probs))
+            mixed, tasks = self.critic.context(obs, sampled, per_task)
+            q_all = self.critic.score(mixed[mask], tasks[mask])
+            baseline = (probs[mask] * q_all).sum(-1)  # b = sum_a pi(a|o_i) Q(o, a_-i, a)
+            advantage = th.zeros_like(free).index_put(
+                mask.nonzero(as_tuple=True), q_all.gather(-1, sampled[mask][..., None])[..., 0] - baseline)
+        log_pi = log_probs.gather(-1, sampled[..., None])[..., 0]
+        actor_loss = (free * log_pi * (self.ent_coef * log_pi - advantage).detach()).sum() / n_free
+        actor_loss = actor_loss + self.logit_regularization * \
+            logits.masked_fill(~th.isfinite(logits), 0.0).pow(2).mean()
+        self.actor.optimizer.zero_grad()
+        actor_loss.backward()
+        th.nn.utils.clip_grad_norm_(self.actor.parameters(), self.max_grad_norm)
+        self.actor.optimizer.step()
+        entropy = -(free * (probs * log_probs.detach()).sum(-1)).sum() / n_free
+        return actor_loss.item(), entropy.item()
+
     def train(self, gradient_steps: int, batch_size: int = 64) -> None:
-        """Soft TD targets for the attention critic, counterfactual-advantage actor updates."""
+        """Soft TD targets for the attention critic, counterfactual-advantage actor updates;
+        the per-task features of each sampled batch are computed once."""
         self.policy.set_training_mode(True)
         self._update_learning_rate([self.critic.optimizer])
-        log_probs_of, sample = self.policy.log_probs, self.policy.sample
         critic_losses, actor_losses, q_values, entropies = [], [], [], []
         for _ in range(gradient_steps):
             self._n_updates += 1
             data: JointSamples = self.replay_buffer.sample(batch_size)
-            obs, next_obs = data.observations, data.next_observations
+            obs = data.observations
             free = self.view.free(obs).float()
             n_free = free.sum().clamp_min(1.0)
             actions = self._effective(obs, data.actions[..., 0].long())
-            with th.no_grad():
-                next_log_probs = log_probs_of(self.actor_target, next_obs)
-                next_actions = self._effective(next_obs, sample(next_log_probs))
-                next_q = self.critic_target(next_obs, next_actions)
-                next_v = (next_log_probs.exp() * (next_q - self.ent_coef * next_log_probs)).sum(-1)
-                # a robot that binds earns nothing more: its own episode ends there
-                continues = self.view.free(next_obs).float() * (1.0 - data.terminated[:, None])
-                target_q = data.rewards + data.discounts[:, None] * continues * next_v
-            q = self.critic(obs, actions).gather(-1, actions[..., None])[..., 0]
-            critic_loss = (free * (q - target_q).pow(2)).sum() / n_free
-            self.critic.optimizer.zero_grad()
-            critic_loss.backward()
-            th.nn.utils.clip_grad_norm_(self.critic.parameters(), self.max_grad_norm)
-            self.critic.optimizer.step()
-
-            log_probs = log_probs_of(self.actor, obs)
-            with th.no_grad():
-                probs = log_probs.exp()
-                sampled = self._effective(obs, sample(log_probs))
-                q_all = self.critic(obs, sampled)
-                baseline = (probs * q_all).sum(-1)  # b = sum_a pi(a|o_i) Q(o, a_-i, a)
-                advantage = q_all.gather(-1, sampled[..., None])[..., 0] - baseline
-            log_pi = log_probs.gather(-1, sampled[..., None])[..., 0]
-            actor_loss = (free * log_pi * (self.ent_coef * log_pi - advantage).detach()).sum() / n_free
-            logits = self.actor.logits(obs)
-            actor_loss = actor_loss + self.logit_regularization * \
-                logits.masked_fill(~th.isfinite(logits), 0.0).pow(2).mean()
-            self.actor.optimizer.zero_grad()
-            actor_loss.backward()
-            th.nn.utils.clip_grad_norm_(self.actor.parameters(), self.max_grad_norm)
-            self.actor.optimizer.step()
+            per_task = self.view.per_task(obs)
+            critic_loss, q_value = self._critic_step(obs, actions, per_task, self._target_q(data),
+                                                     free, n_free)
+            actor_loss, entropy = self._actor_step(obs, per_task, free, n_free)
             polyak_update(self.critic.parameters(), self.critic_target.parameters(), self.tau)
             polyak_update(self.actor.parameters(), self.actor_target.parameters(), self.tau)
-
-            critic_losses.append(critic_loss.item())
-            actor_losses.append(actor_loss.item())
-            q_values.append(((q * free).sum() / n_free).item())
-            entropies.append((-(free * (probs * log_probs.detach()).sum(-1)).sum() / n_free).item())
+            critic_losses.append(critic_loss)
+            actor_losses.append(actor_loss)
+            q_values.append(q_value)
+            entropies.append(entropy)
 
         self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
         self.logger.record("train/critic_loss", float(np.mean(critic_losses)))

@@ -36,6 +36,8 @@ ATTENTIONS = ("dense", "lia")
 DEFAULT_ACTOR_HIDDEN = 64
 #: Attention logit of a robot outside the set attended to (finite: no NaN in empty rows).
 OUTSIDE = -1e9
+#: Rows of the no-gradient Q head per slice (its activations stay in the CPU's cache).
+SCORE_ROWS = 1024
 
 
 def gather_robots(values: th.Tensor, index: th.Tensor) -> th.Tensor:
@@ -71,6 +73,12 @@ def from_slots(blocks: th.Tensor, slot: th.Tensor) -> th.Tensor:
     return picked.view(*slot.shape, *blocks.shape[3:])
 
 
+def log_softmax_of(logits: th.Tensor) -> th.Tensor:
+    """(..., max_tasks) log-probabilities of actor ``logits`` (``-inf`` on padded slots, which
+    get about -1e8: probability 0)."""
+    return th.log_softmax(logits.clamp_min(MASKED_LOGIT), -1)
+
+
 class AttentionCritic(nn.Module):
     """The shared attention critic: (B, N, max_tasks) Q-values of every choice of robot i.
 
@@ -99,6 +107,7 @@ class AttentionCritic(nn.Module):
         if heads < 1 or hidden % heads:
             raise ValueError(f"attention_heads={heads!r}: must divide hidden={hidden}")
         self.view, self.attention, self.heads = view, attention, heads
+        self.normalization = normalization
         self.lia_alpha, self.lia_beta, self.min_distance = lia_alpha, lia_beta, min_distance
         t, task_input = view.max_tasks, view.per_task_input - 6  # per-task input without self block
         self.state_encoder = nn.Sequential(nn.Linear(obs_dim, hidden), nn.LeakyReLU())
@@ -192,8 +201,11 @@ class AttentionCritic(nn.Module):
         return (state, self._split(self.query(state)), self._split(self.key(encoded)),
                 self._split(self.value(encoded)))
 
-    def forward(self, obs: th.Tensor, actions: th.Tensor) -> th.Tensor:
-        """(B, N, max_tasks): Q of robot i choosing each task, the others acting ``actions``.
+    def context(self, obs: th.Tensor, actions: th.Tensor,
+                per_task: th.Tensor | None = None) -> tuple[th.Tensor, th.Tensor]:
+        """What the Q head of every robot reads besides the task: (B, N, hidden) mix of its
+        state encoding and what it attended to, and the (B, N, max_tasks, per_task_input - 6)
+        task features.
 
         Parameters
         ----------
@@ -203,16 +215,41 @@ class AttentionCritic(nn.Module):
             (B, N) effective task index of every robot (bound robots: their target). With
             ``"lia"``, robot i's own entry picks the same-task part of G_i; the Q of its other
             choices keeps that set, as MAAC keeps what robot i attended to.
+        per_task
+            The view's :meth:`~ObservationView.per_task` of ``obs`` where the caller has it.
         """
-        tasks = self.view.per_task(obs)[..., 6:]  # (B, N, T, per_task_input - 6)
+        per_task = self.view.per_task(obs) if per_task is None else per_task
+        tasks = per_task[..., 6:]
         state, query, key, value = self.encode(obs, actions, tasks)
         if self.attention == "dense":
             attended = self._dense(query, key, value)
         else:
             attended = self._related(obs, actions, query, key, value)
-        mixed = self.mix(th.cat([state, attended.flatten(-2)], -1))
-        per_task = th.cat([mixed[..., None, :].expand(-1, -1, tasks.shape[2], -1), tasks], -1)
-        return self.q_head(per_task)[..., 0]
+        return self.mix(th.cat([state, attended.flatten(-2)], -1)), tasks
+
+    def score(self, mixed: th.Tensor, tasks: th.Tensor) -> th.Tensor:
+        """(..., K) Q of choosing each of K tasks from (..., hidden) ``mixed`` and their
+        (..., K, per_task_input - 6) features (:meth:`context`, or rows of it: the Q head
+        is per robot and per task, so only the rows a loss reads need to be scored).
+
+        The Q head's input layer on ``[mixed, task]`` is summed term by term, the ``mixed``
+        term once per robot, not once per task; without gradients (and without batch
+        statistics) the rest of the head runs in slices of ``SCORE_ROWS`` rows."""
+        inp, width = self.q_head.inp, mixed.shape[-1]
+        own = nn.functional.linear(mixed, inp.weight[:, :width], inp.bias)
+        pre_activation = own[..., None, :] + nn.functional.linear(tasks, inp.weight[:, width:])
+        if th.is_grad_enabled() or (self.training and self.normalization == "batch"):
+            return self.q_head.after_input_layer(pre_activation)[..., 0]
+        # without gradients, in slices that stay in the CPU's cache
+        flat = pre_activation.reshape(-1, pre_activation.shape[-1])
+        q = th.cat([self.q_head.after_input_layer(part) for part in flat.split(SCORE_ROWS)])
+        return q.view(tasks.shape[:-1])
+
+    def forward(self, obs: th.Tensor, actions: th.Tensor,
+                per_task: th.Tensor | None = None) -> th.Tensor:
+        """(B, N, max_tasks): Q of robot i choosing each task, the others acting ``actions``
+        (arguments as :meth:`context`)."""
+        return self.score(*self.context(obs, actions, per_task))
 
 
 class MAACPolicy(TargetActorCriticPolicy):
@@ -285,9 +322,10 @@ class MAACPolicy(TargetActorCriticPolicy):
         return data
 
     @staticmethod
-    def log_probs(actor: SwarmActor, obs: th.Tensor) -> th.Tensor:
-        """(..., max_tasks) log pi(a|o_i) of ``actor``; padded slots about -1e8 (probability 0)."""
-        return th.log_softmax(actor.logits(obs).clamp_min(MASKED_LOGIT), -1)
+    def log_probs(actor: SwarmActor, obs: th.Tensor, per_task: th.Tensor | None = None) -> th.Tensor:
+        """(..., max_tasks) log pi(a|o_i) of ``actor`` (``per_task``: the view's of ``obs``
+        where the caller has it); padded slots about -1e8 (probability 0)."""
+        return log_softmax_of(actor.logits(obs, per_task))
 
     @staticmethod
     def sample(log_probs: th.Tensor) -> th.Tensor:

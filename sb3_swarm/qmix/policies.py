@@ -21,6 +21,8 @@ from sb3_swarm.common.observation import DEFAULT_BIND_DISTANCE, ObservationView
 from sb3_swarm.common.torch_layers import ResidualMLP
 
 Q_ARCHS = ("per_task", "mlp")
+#: Rows of the no-gradient agent network per slice (its activations stay in the CPU's cache).
+SCORE_ROWS = 1024
 
 
 class AgentQNetwork(nn.Module):
@@ -37,25 +39,45 @@ class AgentQNetwork(nn.Module):
         super().__init__()
         if arch not in Q_ARCHS:
             raise ValueError(f"q_arch={arch!r}: must be one of {Q_ARCHS}")
-        self.view, self.arch = view, arch
+        self.view, self.arch, self.normalization = view, arch, normalization
         in_dim, out_dim = (view.per_task_input, 1) if arch == "per_task" else (obs_dim, view.max_tasks)
         self.net = ResidualMLP(in_dim + extra_dim, out_dim, hidden, n_hidden, normalization)
 
+    def _run(self, inputs: th.Tensor, from_input_layer: bool = False) -> th.Tensor:
+        """The network on (..., in) rows (``from_input_layer``: rows of its input layer's
+        output); without gradients (and without batch statistics) in slices of
+        ``SCORE_ROWS`` rows that stay in the CPU's cache."""
+        net = self.net.after_input_layer if from_input_layer else self.net
+        if th.is_grad_enabled() or (self.training and self.normalization == "batch"):
+            return net(inputs)
+        flat = inputs.reshape(-1, inputs.shape[-1])
+        q = th.cat([net(part) for part in flat.split(SCORE_ROWS)])
+        return q.view(*inputs.shape[:-1], q.shape[-1])
+
+    def per_task(self, obs: th.Tensor) -> th.Tensor | None:
+        """The view's per-task features of ``obs`` that ``arch="per_task"`` reads (``None``
+        for ``"mlp"``), to compute once for several passes over the same observations."""
+        return self.view.per_task(obs) if self.arch == "per_task" else None
+
     def forward(self, obs: th.Tensor, extra: th.Tensor | None = None,
-                actions: th.Tensor | None = None) -> th.Tensor:
+                actions: th.Tensor | None = None, per_task: th.Tensor | None = None) -> th.Tensor:
         """(..., max_tasks) Q-values (padded slots unmasked: see :func:`masked_q`), or with
-        (...) ``actions`` only theirs (``per_task`` then scores one slot instead of all)."""
+        (...) ``actions`` only theirs (``per_task`` then scores one slot instead of all);
+        ``per_task``: :meth:`per_task` of ``obs`` where the caller has it."""
         if self.arch == "per_task":
-            inputs = self.view.per_task(obs)
+            inputs = self.view.per_task(obs) if per_task is None else per_task
             if actions is not None:
                 index = actions[..., None, None].expand(*inputs.shape[:-2], 1, inputs.shape[-1])
                 inputs = inputs.gather(-2, index)
-            if extra is not None:
-                extra = extra[..., None, :].expand(*inputs.shape[:-1], extra.shape[-1])
-                inputs = th.cat([inputs, extra], dim=-1)
-            q = self.net(inputs)[..., 0]
+            if extra is None:
+                q = self._run(inputs)[..., 0]
+            else:  # the input layer summed term by term, the per-robot ``extra`` once per robot
+                weight, width = self.net.inp.weight, inputs.shape[-1]
+                own = nn.functional.linear(extra, weight[:, width:], self.net.inp.bias)
+                pre = nn.functional.linear(inputs, weight[:, :width]) + own[..., None, :]
+                q = self._run(pre, from_input_layer=True)[..., 0]
             return q[..., 0] if actions is not None else q
-        q = self.net(obs if extra is None else th.cat([obs, extra], dim=-1))
+        q = self._run(obs if extra is None else th.cat([obs, extra], dim=-1))
         return q if actions is None else q.gather(-1, actions[..., None])[..., 0]
 
 
@@ -185,10 +207,21 @@ class QMIXPolicy(BasePolicy):
                     optimizer_class=self.optimizer_class, optimizer_kwargs=self.optimizer_kwargs)
         return data
 
-    def training_q(self, obs: th.Tensor, actions: th.Tensor) -> tuple[th.Tensor, th.Tensor | None]:
-        """(B, N) online Q-values of the robots' ``actions`` in a batch of swarm steps, for the
-        TD loss, and an auxiliary loss to add to it (``None`` here; LINDA's awareness KL)."""
-        return self.q_net(obs, actions=actions), None
+    def training_q(self, obs: th.Tensor, actions: th.Tensor,
+                   free: th.Tensor) -> tuple[th.Tensor, th.Tensor | None]:
+        """(B, N) online Q-values of the robots' ``actions`` in a batch of swarm steps for the
+        TD loss, run for the ``free`` robots only (the mixer reads no other: the bound get
+        0), and an auxiliary loss to add to it (``None`` here; LINDA's awareness KL)."""
+        chosen = self.q_net(obs[free], actions=actions[free])
+        return chosen.new_zeros(free.shape).index_put(free.nonzero(as_tuple=True), chosen), None
+
+    @th.no_grad()
+    def double_q(self, obs: th.Tensor) -> th.Tensor:
+        """(...) Q of the target agent network at the online network's greedy valid task, for
+        (..., obs_dim) observations (the per-task features computed once for both)."""
+        per_task = self.q_net.per_task(obs)
+        greedy = masked_q(self.view, obs, self.q_net(obs, per_task=per_task)).argmax(-1)
+        return self.q_net_target(obs, actions=greedy, per_task=per_task)
 
     def _predict(self, observation: th.Tensor, deterministic: bool = False) -> th.Tensor:
         """The greedy valid task of every robot (exploration is the algorithm's)."""

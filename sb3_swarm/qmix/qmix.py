@@ -23,7 +23,7 @@ from sb3_swarm.common.buffers import (
 from sb3_swarm.common.env_config import swarm_config_of
 from sb3_swarm.common.loading import SwarmLoadMixin
 from sb3_swarm.envs.config import SwarmConfig
-from sb3_swarm.qmix.policies import QMIXPolicy, masked_q
+from sb3_swarm.qmix.policies import QMIXPolicy
 
 SelfQMIX = TypeVar("SelfQMIX", bound="QMIX")
 
@@ -190,19 +190,20 @@ class QMIX(SwarmLoadMixin, JointReplayMixin, OffPolicyAlgorithm):
             self._n_updates += 1
             data: JointSamples = self.replay_buffer.sample(batch_size)
             obs, next_obs = data.observations, data.next_observations
-            free = self.view.free(obs).float()
+            free = self.view.free(obs)
             actions = self._effective_actions(obs, data.actions[..., 0].long())
             with th.no_grad():
-                next_free = self.view.free(next_obs).float()
-                policy = self.policy
-                next_actions = masked_q(self.view, next_obs, policy.q_net(next_obs)).argmax(-1)
-                next_q = policy.q_net_target(next_obs, actions=next_actions)
-                next_total = policy.mixer_target(next_q, next_obs, next_free)
+                next_free = self.view.free(next_obs)
+                # the agent networks run for the free robots only: the mixer reads no other
+                next_q = data.rewards.new_zeros(next_free.shape).index_put(
+                    next_free.nonzero(as_tuple=True), self.policy.double_q(next_obs[next_free]))
+                next_free = next_free.float()
+                next_total = self.policy.mixer_target(next_q, next_obs, next_free)
                 # a swarm step with every robot bound has no future (the episode ended)
                 continues = (1.0 - data.terminated) * (next_free.sum(1) > 0).float()
                 target = data.rewards.sum(1) + data.discounts * continues * next_total
-            chosen, aux_loss = self.policy.training_q(obs, actions)
-            q_total = self.policy.mixer(chosen, obs, free)
+            chosen, aux_loss = self.policy.training_q(obs, actions, free)
+            q_total = self.policy.mixer(chosen, obs, free.float())
             td = (q_total - target) / obs.shape[1]
             loss = (data.weights * td.pow(2)).mean()
             if aux_loss is not None:
