@@ -56,13 +56,6 @@ def _world_kwargs(args: argparse.Namespace) -> dict:
     return {"accel_limit": args.accel_limit, "collisions": args.collisions}
 
 
-def _add_backend_flags(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--backend", default="numpy", help="numpy (kinematic) or pybullet (physics)")
-    parser.add_argument("--accel-limit", type=float, default=None,
-                        help="pybullet: robot acceleration limit in m/s^2 (default unlimited)")
-    parser.add_argument("--collisions", action="store_true", help="pybullet: robots collide")
-
-
 def cmd_render(args: argparse.Namespace) -> None:
     from sb3_swarm.visuals import record_episode
 

@@ -195,8 +195,8 @@ def quickstart(out: str | Path = "runs/quickstart", timesteps: int | None = None
     out.mkdir(parents=True, exist_ok=True)
     start = time.perf_counter()
     conf = out / "hyperparams.yml"
-    atomic_write_text(conf, "# LIA_MADDPG hyperparameters of sb3-swarm quickstart (the N30-M5 entry of "
-                      "zoo_configs/lia_maddpg.yml)\n"
+    atomic_write_text(conf, "# LIA_MADDPG recipe of sb3-swarm quickstart (the N30-M5 entry of "
+                      "zoo_configs/lia_maddpg_dagger.yml)\n"
                       + yaml.safe_dump({ENV: hyperparams}, sort_keys=False))
     eval_freq = max(timesteps // EVAL_POINTS, 1)
     argv = ["--algo", "lia_maddpg", "--env", ENV, "--conf", str(conf), "-n", str(timesteps),

@@ -306,7 +306,8 @@ class TrainingProgressCallback(BaseCallback):
         if not evaluations or not evaluations["natu"]:
             return None
         return (f"validation NATU {evaluations['natu'][-1]:.3f} "
-                f"(greedy {evaluations['natu_greedy'][-1]:.3f})")
+                f"(greedy {evaluations['natu_greedy'][-1]:.3f}, "
+                f"local_auction {evaluations['natu_local_auction'][-1]:.3f})")
 
     def _on_step(self) -> bool:
         now = int(self.model.num_timesteps)
