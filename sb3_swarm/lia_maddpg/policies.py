@@ -204,9 +204,10 @@ class LIACritic(nn.Module):
         own_input = th.cat(own, -1)
         pre = th.addmm(fixed, own_input.reshape(-1, own_input.shape[-1]), th.cat(columns, 1).T)
         pre = pre.view(*rows.shape, pre.shape[-1])
-        if th.is_grad_enabled():
+        batch_statistics = self.training and isinstance(self.q_net.norms[0], nn.BatchNorm1d)
+        if th.is_grad_enabled() or batch_statistics:
             return self.q_net.after_input_layer(pre)[..., 0]
-        # without gradients, in slices that stay in the CPU's cache
+        # without gradients (and without batch statistics), in slices that stay in the CPU's cache
         flat = pre.reshape(-1, pre.shape[-1])
         q = th.cat([self.q_net.after_input_layer(part) for part in flat.split(SCORE_ROWS)])
         return q.view(rows.shape)
