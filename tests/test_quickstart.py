@@ -24,7 +24,7 @@ def test_quickstart_writes_summary_plot_and_gif(tmp_path, capsys):
     assert "judged against local_auction first" in summary and "NATC:" in summary
     assert "nan" not in summary
     assert "300 timesteps" in summary and "seed 100000" in summary
-    assert "DAgger imitation of the oracle (3 rounds of 1 episodes at N30-M5" in summary
+    assert "DAgger imitation of the oracle (4 rounds of 1 episodes at N30-M5" in summary
     assert yaml.safe_load((out / "hyperparams.yml").read_text())["N30-M5"]["imitation"]["episodes"] == 1
     assert (out / "learning_curve.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert (out / "episode.gif").read_bytes()[:6] in (b"GIF89a", b"GIF87a")

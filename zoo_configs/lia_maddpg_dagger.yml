@@ -48,8 +48,8 @@ N30-M5:
   imitation:
     teacher: oracle
     scales: [N30-M5, N60-M10, N45-M6]
-    rounds: 3
-    episodes: 6
+    rounds: 4                 # 3 rounds of 6 episodes: held-out 0.674 with default kernels
+    episodes: 8
     epochs: 2
   env_kwargs:
     reward_mode: difference

@@ -58,8 +58,8 @@ HYPERPARAMS: dict[str, Any] = {
     "actor_update": "expected",     # tuned; the paper's straight-through Gumbel-softmax is weaker
     "gumbel_temperature": 0.3,
     "policy_kwargs": "dict(net_arch=[128, 128], actor_arch='set')",  # paper: 2 x 128
-    "imitation": {"teacher": "oracle", "scales": ["N30-M5", "N60-M10", "N45-M6"], "rounds": 3,
-                  "episodes": 6, "epochs": 2},
+    "imitation": {"teacher": "oracle", "scales": ["N30-M5", "N60-M10", "N45-M6"], "rounds": 4,
+                  "episodes": 8, "epochs": 2},
     "env_kwargs": {"reward_mode": "difference", "phi3": 0.0, "max_tasks": 10},
 }
 DESCRIPTION = f"""\
