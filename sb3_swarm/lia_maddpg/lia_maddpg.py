@@ -315,7 +315,8 @@ class LIA_MADDPG(SwarmLoadMixin, JointReplayMixin, OffPolicyAlgorithm):
                     geometry, free: th.Tensor) -> float:
         """One actor update through the critic (``actor_update``) on the free robots (whose
         actions are their choices); returns the actor loss."""
-        logits = self.actor.logits(obs[free], per_task[free])
+        free_obs, free_tasks = obs[free], per_task[free]
+        logits = self.actor.logits(free_obs, free_tasks)
         with th.no_grad():  # the critic after its step, without gradients of its own
             batch = self.critic.encode(obs, actions, geometry, per_task)
         if self.actor_update == "expected":
@@ -326,7 +327,7 @@ class LIA_MADDPG(SwarmLoadMixin, JointReplayMixin, OffPolicyAlgorithm):
         actor_loss = -actor_objective.mean() + self.logit_regularization * finite_logits.pow(2).mean()
         kl_weight = self._teacher_weight()
         if kl_weight > 0:
-            actor_loss = actor_loss + kl_weight * self._teacher_kl(obs[free], per_task[free], logits)
+            actor_loss = actor_loss + kl_weight * self._teacher_kl(free_obs, free_tasks, logits)
         self.actor.optimizer.zero_grad()
         actor_loss.backward()
         th.nn.utils.clip_grad_norm_(self.actor.parameters(), self.max_grad_norm)
