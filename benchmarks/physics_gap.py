@@ -15,9 +15,9 @@ from pathlib import Path
 
 import torch
 
-from sb3_swarm.common.files import atomic_write_text
 from sb3_swarm.envs import make_config
 from sb3_swarm.evaluation import evaluate_methods
+from sb3_swarm.storage.files import atomic_write_text
 
 VARIANTS = (("numpy (kinematic)", "numpy", {}),
             ("PyBullet, accel <= {a} m/s^2", "pybullet", {"accel_limit": None}),

@@ -21,10 +21,10 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from sb3_swarm.common.files import atomic_write_text
 from sb3_swarm.envs import make_config
 from sb3_swarm.evaluation import evaluate_methods, write_results
 from sb3_swarm.heuristics import LADDER
+from sb3_swarm.storage.files import atomic_write_text
 
 BASELINES = LADDER
 

@@ -25,6 +25,10 @@ Sampler = Callable[[Any, int, int, dict], dict[str, Any]]
 class UnknownAlgorithmError(SwarmError, ValueError):
     """A name that is not in :data:`ALGORITHMS`; the message lists the known ones."""
 
+    @classmethod
+    def naming(cls, name: object) -> UnknownAlgorithmError:
+        return cls(f"unknown algorithm {name!r}; known: {', '.join(sorted(ALGORITHMS))}")
+
 
 @dataclass(frozen=True)
 class Algorithm:
@@ -96,6 +100,11 @@ def sample_maac_params(trial: Any, n_actions: int, n_envs: int,
     }
 
 
+def _own(name: str, cls: type, sampler: Sampler | None = None) -> Algorithm:
+    """A project algorithm's entry: its class states its action type (``cls.action_type``)."""
+    return Algorithm(name, cls, cls.action_type, sampler)
+
+
 def _builtin() -> dict[str, Algorithm]:
     from stable_baselines3 import DDPG, DQN, PPO
 
@@ -106,15 +115,15 @@ def _builtin() -> dict[str, Algorithm]:
     from sb3_swarm.qmix import QMIX
 
     entries = [
-        Algorithm("lia_maddpg", LIA_MADDPG, "continuous", sample_lia_maddpg_params),
+        _own("lia_maddpg", LIA_MADDPG, sample_lia_maddpg_params),
         # MADDPG is LIA_MADDPG with critic_input: joint (zoo_configs/maddpg.yml sets it)
-        Algorithm("maddpg", LIA_MADDPG, "continuous", sample_lia_maddpg_params),
-        Algorithm("mappo", MAPPO, "discrete", sample_mappo_params),
-        Algorithm("lia_mappo", LIA_MAPPO, "discrete", sample_mappo_params),
-        Algorithm("qmix", QMIX, "discrete"),
-        Algorithm("linda_qmix", LINDA_QMIX, "discrete"),
-        Algorithm("maac", MAAC, "discrete", sample_maac_params),
-        Algorithm("lia_maac", LIA_MAAC, "discrete", sample_maac_params),
+        _own("maddpg", LIA_MADDPG, sample_lia_maddpg_params),
+        _own("mappo", MAPPO, sample_mappo_params),
+        _own("lia_mappo", LIA_MAPPO, sample_mappo_params),
+        _own("qmix", QMIX),
+        _own("linda_qmix", LINDA_QMIX),
+        _own("maac", MAAC, sample_maac_params),
+        _own("lia_maac", LIA_MAAC, sample_maac_params),
         # Ind_DQN, Ind_DDPG, IPPO: SB3's own, parameter-shared over the robots
         Algorithm("dqn", DQN, "discrete"),
         Algorithm("ddpg", DDPG, "continuous"),
@@ -130,12 +139,15 @@ ALGORITHMS: dict[str, Algorithm] = _builtin()
 def get_algorithm(name: str) -> Algorithm:
     """The registered algorithm ``name``; :class:`UnknownAlgorithmError` naming the known ones."""
     if name not in ALGORITHMS:
-        raise UnknownAlgorithmError(f"unknown algorithm {name!r}; known: {', '.join(sorted(ALGORITHMS))}")
+        raise UnknownAlgorithmError.naming(name)
     return ALGORITHMS[name]
 
 
-def register_algorithm(name: str, cls: type, action_type: str, sampler: Sampler | None = None) -> None:
-    """Make ``--algo name`` train ``cls`` on the swarm env with ``action_type`` actions."""
+def register_algorithm(name: str, cls: type, action_type: str | None = None,
+                       sampler: Sampler | None = None) -> None:
+    """Make ``--algo name`` train ``cls`` on the swarm env with ``action_type`` actions
+    (``None``: the class's own ``action_type``, as every project algorithm states it)."""
+    action_type = getattr(cls, "action_type", None) if action_type is None else action_type
     if not isinstance(name, str) or not name or name != name.lower():
         raise ValueError(f"algorithm name {name!r}: must be a non-empty lower-case string")
     if action_type not in ACTION_TYPES:

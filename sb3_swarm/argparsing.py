@@ -3,7 +3,10 @@
 from __future__ import annotations
 
 import argparse
-from typing import NoReturn
+from collections.abc import Sequence
+from typing import Any, NoReturn
+
+import yaml
 
 
 class HelpFormatter(argparse.RawDescriptionHelpFormatter):
@@ -32,3 +35,36 @@ class OneLineParser(argparse.ArgumentParser):
 
     def error(self, message: str) -> NoReturn:
         self.exit(2, f"{self.prog}: error: {message} (see --help)\n")
+
+
+def parse_key_values(items: Sequence[str] | None, option: str) -> dict[str, Any]:
+    """The one reader of ``key:value`` options (``--env-kwargs``, ``-params``): each value is
+    read as yaml, never evaluated (``max_cycles:30``, ``reward_mode:utility``, ``lr:1e-3``,
+    ``net_arch:[64,64]``); a string that reads as a number is one. ``ValueError`` names the
+    option and the item that is not ``key:value``."""
+    result = {}
+    for item in items or []:
+        key, sep, text = item.partition(":")
+        if not sep or not key:
+            raise ValueError(f"{option} expects key:value, got {item!r}")
+        try:
+            value = yaml.safe_load(text)
+        except yaml.YAMLError:
+            value = text
+        if isinstance(value, str):  # yaml reads 1e-3 as a string
+            try:
+                value = float(value)
+            except ValueError:
+                pass
+        result[key] = value
+    return result
+
+
+class KeyValues(argparse.Action):
+    """An argparse action for ``nargs="+"`` ``key:value`` options (:func:`parse_key_values`)."""
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        try:
+            setattr(namespace, self.dest, parse_key_values(values, option_string))
+        except ValueError as error:
+            parser.error(str(error))

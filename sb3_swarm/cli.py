@@ -7,9 +7,7 @@ import argparse
 import sys
 from collections.abc import Callable, Sequence
 
-import yaml
-
-from sb3_swarm.argparsing import OneLineParser
+from sb3_swarm.argparsing import OneLineParser, parse_key_values
 from sb3_swarm.envs.config import make_config
 from sb3_swarm.errors import SwarmError, run_entry
 
@@ -19,13 +17,10 @@ class CommandError(SwarmError):
 
 
 def _parse_env_kwargs(items: Sequence[str] | None) -> dict:
-    kwargs = {}
-    for item in items or []:
-        key, sep, value = item.partition(":")
-        if not sep:
-            raise CommandError(f"--env-kwargs expects key:value, got {item!r}")
-        kwargs[key] = yaml.safe_load(value)
-    return kwargs
+    try:
+        return parse_key_values(items, "--env-kwargs")
+    except ValueError as error:
+        raise CommandError(str(error)) from None
 
 
 def cmd_evaluate(args: argparse.Namespace) -> None:

@@ -17,7 +17,7 @@ from typing import Any
 
 import yaml
 
-from sb3_swarm.argparsing import OneLineParser
+from sb3_swarm.argparsing import OneLineParser, parse_key_values
 from sb3_swarm.errors import SwarmError, run_entry
 
 PROG = "sb3-swarm enjoy"
@@ -96,7 +96,7 @@ def model_file(run: Path, env: str, load_best: bool = False,
                load_last_checkpoint: bool = False) -> Path:
     """The model zip of ``run`` to load; :class:`EnjoyError` naming the file if it is missing."""
     if load_last_checkpoint:
-        from sb3_swarm.common.checkpoint import CheckpointError, read_checkpoint
+        from sb3_swarm.storage.checkpoint import CheckpointError, read_checkpoint
 
         try:
             return read_checkpoint(run).model_path
@@ -125,13 +125,10 @@ def run_env_kwargs(run: Path, env: str) -> dict[str, Any]:
 
 
 def _overrides(items: Sequence[str] | None) -> dict[str, Any]:
-    kwargs = {}
-    for item in items or []:
-        key, sep, value = item.partition(":")
-        if not sep or not key:
-            raise EnjoyError(f"--env-kwargs expects key:value, got {item!r}")
-        kwargs[key] = yaml.safe_load(value)
-    return kwargs
+    try:
+        return parse_key_values(items, "--env-kwargs")
+    except ValueError as error:
+        raise EnjoyError(str(error)) from None
 
 
 def enjoy(argv: Sequence[str] | None = None) -> dict[str, Any]:

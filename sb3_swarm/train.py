@@ -19,9 +19,8 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import yaml
 
-from sb3_swarm.argparsing import OneLineParser
+from sb3_swarm.argparsing import KeyValues, OneLineParser
 
 PROG = "sb3-swarm train"
 DESCRIPTION = """\
@@ -42,29 +41,6 @@ examples:
       -optimize --n-trials 20 -n 30000 --no-optim-plots
   sb3-swarm enjoy --algo lia_maddpg --env N60-M10 -f logs/     # watch the latest run
 """
-
-
-class _StoreDict(argparse.Action):
-    """rl_zoo3's ``key:value`` dict option; a value that is not a Python expression (as the
-    zoo evaluates them, with ``nn``, ``th``, ``np``) is read as yaml (``reward_mode:utility``)."""
-
-    def __call__(self, parser, namespace, values, option_string=None):
-        import torch as th
-        from torch import nn
-
-        result = {}
-        for item in values:
-            key, sep, value = item.partition(":")
-            if not sep or not key:
-                parser.error(f"{option_string} expects key:value, got {item!r}")
-            try:
-                result[key] = eval(value, {"nn": nn, "th": th, "np": np})
-            except Exception:
-                try:
-                    result[key] = yaml.safe_load(value)
-                except yaml.YAMLError:
-                    result[key] = value
-        setattr(namespace, self.dest, result)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -109,12 +85,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--verbose", type=int, default=1, help="0: quiet, 1: info")
     p.add_argument("-uuid", "--uuid", action="store_true",
                    help="add a unique id to the run folder's name (default: off)")
-    p.add_argument("--env-kwargs", nargs="+", action=_StoreDict, metavar="KEY:VALUE",
+    p.add_argument("--env-kwargs", nargs="+", action=KeyValues, metavar="KEY:VALUE",
                    help="SwarmConfig overrides of the yaml's env_kwargs, e.g. reward_mode:utility "
                         "max_cycles:100 (default: the yaml's)")
-    p.add_argument("--eval-env-kwargs", nargs="+", action=_StoreDict, metavar="KEY:VALUE",
+    p.add_argument("--eval-env-kwargs", nargs="+", action=KeyValues, metavar="KEY:VALUE",
                    help="SwarmConfig overrides of the validation scenarios (default: --env-kwargs)")
-    p.add_argument("-params", "--hyperparams", nargs="+", action=_StoreDict, metavar="KEY:VALUE",
+    p.add_argument("-params", "--hyperparams", nargs="+", action=KeyValues, metavar="KEY:VALUE",
                    help="hyperparameter overrides, e.g. learning_starts:1000 (default: the yaml's)")
     opt = p.add_argument_group("hyperparameter optimization (Optuna, scored by validation NATU)")
     opt.add_argument("-optimize", "--optimize-hyperparameters", action="store_true",
@@ -155,7 +131,7 @@ class TrainResult:
 
 
 def _resolve_resume(args: argparse.Namespace):
-    from sb3_swarm.common.checkpoint import CheckpointError, read_checkpoint
+    from sb3_swarm.storage.checkpoint import CheckpointError, read_checkpoint
     from sb3_swarm.zoo.exp_manager import RESUMED_ARGS
 
     checkpoint = read_checkpoint(args.resume)
@@ -189,7 +165,7 @@ def train(argv: Sequence[str] | None = None) -> TrainResult:
     import torch as th
     from stable_baselines3.common.utils import set_random_seed
 
-    from sb3_swarm.algorithms import ALGORITHMS
+    from sb3_swarm.algorithms import ALGORITHMS, UnknownAlgorithmError
     from sb3_swarm.zoo.exp_manager import SwarmExperimentManager, TrainError
     from sb3_swarm.zoo.registration import register_with_zoo
 
@@ -198,7 +174,7 @@ def train(argv: Sequence[str] | None = None) -> TrainResult:
     if args.algo is None:
         raise TrainError(f"--algo is required; known: {', '.join(sorted(ALGORITHMS))}")
     if args.algo not in ALGORITHMS:
-        raise TrainError(f"unknown algorithm {args.algo!r}; known: {', '.join(sorted(ALGORITHMS))}")
+        raise TrainError(str(UnknownAlgorithmError.naming(args.algo)))
     if args.env is None:
         raise TrainError("--env is required (a preset such as N60-M10, or N<robots>-M<tasks>)")
     if checkpoint is None and args.conf_file is None:

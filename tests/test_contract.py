@@ -11,8 +11,8 @@ import pytest
 import torch as th
 
 from sb3_swarm.algorithms import ALGORITHMS
-from sb3_swarm.common.metadata import ModelMismatchError
 from sb3_swarm.envs import make_swarm_vec_env
+from sb3_swarm.storage.metadata import ModelMismatchError
 
 _OFF_POLICY = {"learning_starts": 40, "batch_size": 8}
 #: A few hundred timesteps' worth of settings for each registered algorithm.
@@ -109,3 +109,28 @@ def test_networks_use_the_envs_binding_distance(name, tmp_path):
     model.save(tmp_path / "model.zip")
     loaded = entry.cls.load(tmp_path / "model.zip", env=make(name)[1])
     assert loaded.policy.view.bind_distance == pytest.approx(0.03)
+
+
+@pytest.mark.parametrize("name", sorted(n for n, a in ALGORITHMS.items() if hasattr(a.cls, "algo_name")))
+def test_env_contract_is_checked_alike_on_construction_set_env_and_load(name, tmp_path):
+    """Every project algorithm states its action type once (``cls.action_type``, which the
+    registry reads) and refuses, the same way at each entry point, normalised observations and
+    the other action type."""
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    entry, env = make(name)
+    assert entry.action_type == entry.cls.action_type
+    model = entry.cls("MlpPolicy", env, seed=0, **TINY[name])
+    model.save(tmp_path / "model.zip")
+    other = "continuous" if entry.action_type == "discrete" else "discrete"
+    refusals = {"norm_obs=False": VecNormalize(make(name)[1], norm_obs=True, norm_reward=False),
+                f"action_type='{entry.action_type}'": make_swarm_vec_env(
+                    n_robots=4, n_tasks=2, max_cycles=20, action_type=other)}
+    for message, bad in refusals.items():
+        with pytest.raises(ValueError, match=message):
+            entry.cls("MlpPolicy", bad, seed=0, **TINY[name])
+        with pytest.raises(ValueError, match=message):
+            model.set_env(bad)
+        with pytest.raises(ValueError, match=message):
+            entry.cls.load(tmp_path / "model.zip", env=bad)
+    model.set_env(VecNormalize(make(name)[1], norm_obs=False, norm_reward=True))  # rewards only: fine

@@ -43,7 +43,7 @@ def test_experiment_layer_loads_neither_rl_zoo3_nor_optuna():
 def test_atomic_replacement_lives_in_one_module():
     owners = {str(path.relative_to(PACKAGE)) for path in PACKAGE.rglob("*.py")
               if "os.replace(" in path.read_text()}
-    assert owners == {"common/files.py"}
+    assert owners == {"storage/files.py"}
 
 
 def test_modules_and_functions_stay_readable():
@@ -65,3 +65,20 @@ def test_every_error_derives_from_the_one_base():
                 module = ".".join(("sb3_swarm", *path.relative_to(PACKAGE).with_suffix("").parts))
                 cls = getattr(__import__(module, fromlist=[node.name]), node.name)
                 assert issubclass(cls, SwarmError), f"{module}.{node.name}"
+
+
+#: What each lower layer may import of the package (besides itself): the shared layer holds only
+#: what the algorithms share, the storage layer only reads and writes files.
+LOWER_LAYERS = {"common": {"envs", "errors", "storage", "lia"},
+                "storage": {"envs", "errors"},
+                "lia": set(),
+                "envs": {"errors"}}
+
+
+@pytest.mark.parametrize("layer", sorted(LOWER_LAYERS))
+def test_lower_layers_import_no_higher_one(layer):
+    for path in (PACKAGE / layer).glob("*.py"):
+        for module in imported_modules(path):
+            parts = module.split(".")
+            if parts[0] == "sb3_swarm" and len(parts) > 1 and parts[1] != layer:
+                assert parts[1] in LOWER_LAYERS[layer], f"{path} imports {module}"

@@ -1,11 +1,10 @@
-"""DAgger from a teacher of the ladder (sb3_swarm.common.imitation) and the set-encoder actor."""
+"""DAgger from a teacher of the ladder (sb3_swarm.imitation.dagger) and the set-encoder actor."""
 
 import numpy as np
 import pytest
 import torch as th
 
 from sb3_swarm import LIA_MADDPG, make_swarm_vec_env
-from sb3_swarm.common.imitation import ActorPolicy, DAggerConfig, dagger, imitate
 from sb3_swarm.common.observation import ObservationView
 from sb3_swarm.common.torch_layers import SwarmActor
 from sb3_swarm.envs import make_config
@@ -13,6 +12,7 @@ from sb3_swarm.envs.layout import observation_size
 from sb3_swarm.envs.world import SwarmWorld
 from sb3_swarm.evaluation import evaluate_methods
 from sb3_swarm.heuristics import make_heuristic
+from sb3_swarm.imitation.dagger import ActorPolicy, DAggerConfig, dagger, imitate
 
 
 def new_actor(config, arch="per_task", seed=0):
@@ -38,27 +38,52 @@ def agreement(actor, config, seeds, teacher="oracle") -> float:
     return same / total
 
 
-def test_dagger_learns_the_teachers_choices():
-    config = make_config(n_robots=20, n_tasks=4)
-    actor = new_actor(config)
+def dagger_student(seed, config):
+    """A fresh actor (initialised with ``seed``) after 3 DAgger rounds of 6 episodes of the oracle
+    (episodes and minibatch order from ``seed``), its agreement with the oracle on validation
+    episodes 90000-90001 before and after, and the rounds' history."""
+    actor = new_actor(config, seed=seed)
     before = agreement(actor, config, [90_000, 90_001])
-    history = dagger(actor, [config], "oracle", DAggerConfig(rounds=3, episodes=6, epochs=4))
-    after = agreement(actor, config, [90_000, 90_001])
+    history = dagger(actor, [config], "oracle", DAggerConfig(rounds=3, episodes=6, epochs=4), seed=seed)
+    return actor, before, agreement(actor, config, [90_000, 90_001]), history
+
+
+def test_dagger_learns_the_teachers_choices():
+    """Behaviour over five seeds, not timing: N20-M4, 3 rounds of 6 episodes a seed. Share of
+    free robots choosing the oracle's task, on student-driven validation episodes, after DAgger
+    per seed 0-4 on an AMD EPYC: AVX2 kernels (its own, and ATEN_CPU_CAPABILITY=avx2) 0.694,
+    0.668, 0.680, 0.759, 0.788 (mean 0.718); ATEN_CPU_CAPABILITY=default 0.694, 0.685, 0.680,
+    0.754, 0.788 (mean 0.720). The untrained actors (the baseline, the same on every kernel)
+    agree on 0.341, 0.213, 0.170, 0.231, 0.139 (mean 0.219). So: the mean over the five above
+    0.65, every seed above 0.6 and 0.3 above its own untrained actor (the smallest figures
+    above: a mean 0.718, a seed 0.668, a gain 0.353 at seed 0); the untrained actors fail all
+    three."""
+    config = make_config(n_robots=20, n_tasks=4)
+    results = [dagger_student(seed, config) for seed in range(5)]
+    before, after = np.array([r[1] for r in results]), np.array([r[2] for r in results])
+    history = results[0][3]
     assert [row["round"] for row in history] == [0, 1, 2]
     assert history[1]["samples"] > history[0]["samples"]
-    assert after > 0.6 and after > before + 0.3
+    assert after.mean() > 0.65 and after.min() > 0.6 and (after - before).min() > 0.3, (after, before)
 
 
 def test_imitation_beats_greedy_utility_where_coordination_matters():
     """At N60-M10 a coordination-free policy (greedy_utility, or any near-task rule) loses to
-    the oracle by 0.2 of the bound; a student of the oracle must recover part of that."""
+    the oracle by 0.2 of the bound; a student of the oracle must recover part of that.
+    Behaviour over five seeds, not timing: 3 DAgger rounds of 6 episodes a seed, NATU on 6
+    validation scenarios, where greedy_utility gets 0.699 (greedy 0.488, random -1.616).
+    Students per seed 0-4 on an AMD EPYC: AVX2 kernels (its own, and ATEN_CPU_CAPABILITY=avx2)
+    0.745, 0.764, 0.737, 0.741, 0.742 (mean 0.746); ATEN_CPU_CAPABILITY=default 0.748, 0.768,
+    0.737, 0.761, 0.744 (mean 0.752); the untrained actors -0.921, -0.523, -2.242, -0.780,
+    -1.052. So: the mean over the five beats greedy_utility by 0.03 and every seed beats it (the
+    smallest figures above: a mean 0.047 over it, a seed 0.038 over it)."""
     config = make_config(preset="N60-M10")
-    actor = new_actor(config)
-    dagger(actor, [config], "oracle", DAggerConfig(rounds=3, episodes=6, epochs=4))
-    _, summary = evaluate_methods([("student", ActorPolicy(actor)), "greedy_utility"], config,
-                                  n_scenarios=6, first_seed=90_000)
+    students = [(f"seed {seed}", ActorPolicy(dagger_student(seed, config)[0])) for seed in range(5)]
+    _, summary = evaluate_methods([*students, "greedy_utility"], config, n_scenarios=6,
+                                  first_seed=90_000)
     natu = {row["method"]: row["natu_mean"] for row in summary}
-    assert natu["student"] > natu["greedy_utility"] + 0.02
+    student, baseline = np.array([natu[name] for name, _ in students]), natu["greedy_utility"]
+    assert student.mean() > baseline + 0.03 and student.min() > baseline, (student, baseline)
 
 
 def test_set_actor_sees_neighbours_relative_to_each_task():

@@ -6,11 +6,11 @@ import pytest
 import torch as th
 from torch.nn import functional as F
 
-from sb3_swarm.common.metadata import ModelMismatchError
 from sb3_swarm.envs import make_config, make_swarm_vec_env
 from sb3_swarm.evaluation import ModelPolicy, evaluate_methods
 from sb3_swarm.lia import nearest_robots, pairwise_distances
 from sb3_swarm.lia_maddpg import LIA_MADDPG, JointReplayBuffer
+from sb3_swarm.storage.metadata import ModelMismatchError
 
 
 def small_env(n=6, m=3, seed=0, **kwargs):
@@ -49,24 +49,13 @@ def test_each_critic_input_fits_its_td_targets(critic_input):
     assert fixed_batch_td(model, data) < 0.7 * before, critic_input
 
 
-def test_commit_bootstrap_expected_actor_update_and_bad_options():
-    commit = filled_model(bootstrap="commit", n_steps=5)
-    data = commit.replay_buffer.sample(8)
-    stored = commit._effective_actions(data.observations, data.actions)
-    seen = []
-    original = commit.critic_target.encode
-    commit.critic_target.encode = lambda obs, actions, *args, **kwargs: seen.append(actions) or \
-        original(obs, actions, *args, **kwargs)
-    commit._target_q(data, stored)
-    assert th.equal(seen[0], stored), "commit: the next step keeps the same task choices"
+def test_expected_actor_update_and_bad_options():
     expected = filled_model(actor_update="expected", gumbel_temperature=0.3)
     actor = [p.detach().clone() for p in expected.actor.parameters()]
     expected.train(gradient_steps=5, batch_size=8)
     assert any(not th.equal(a, p) for a, p in zip(actor, expected.actor.parameters()))
     with pytest.raises(ValueError, match="actor_update"):
         LIA_MADDPG("MlpPolicy", small_env(), actor_update="sometimes")
-    with pytest.raises(ValueError, match="bootstrap"):
-        LIA_MADDPG("MlpPolicy", small_env(), bootstrap="sometimes")
     with pytest.raises(ValueError, match="critic_input"):
         LIA_MADDPG("MlpPolicy", small_env(), critic_input="everything")
     with pytest.raises(ValueError, match="critic_competition"):
@@ -440,7 +429,7 @@ def reference_q(critic, obs, stored, rows):
     values = th.cat([features, F.one_hot(stored, t).float()], -1)
     parts = [features, F.one_hot(rows, t).float()]
     if critic.task_features:
-        tasks = critic.view.per_task(obs)[..., 6:]
+        tasks = critic.view.task_part(critic.view.per_task(obs))
         parts.append(tasks.gather(2, rows[..., None, None].expand(-1, -1, 1, tasks.shape[-1]))[:, :, 0])
     if critic.critic_input == "lia":
         distances = pairwise_distances(critic.view.positions(obs))

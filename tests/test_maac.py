@@ -3,11 +3,11 @@ import pytest
 import torch as th
 
 from sb3_swarm.algorithms import ALGORITHMS
-from sb3_swarm.common.metadata import ModelMismatchError, read_metadata
 from sb3_swarm.envs import make_config, make_swarm_vec_env
 from sb3_swarm.evaluation import ModelPolicy, evaluate_methods
 from sb3_swarm.lia import lia_weights, pairwise_distances, related_set
 from sb3_swarm.maac import LIA_MAAC, MAAC
+from sb3_swarm.storage.metadata import ModelMismatchError, read_metadata
 
 ALGOS = [MAAC, LIA_MAAC]
 TINY = {"learning_starts": 40, "batch_size": 8, "policy_kwargs": {"hidden": 32, "actor_hidden": 16}}
@@ -110,7 +110,7 @@ def test_lia_attention_is_attention_over_the_related_set_with_the_eq16_prior():
     actions = th.tensor([[0, 0, 1, 2, 2, 2, 1, 0, 2], [1, 1, 1, 1, 1, 1, 1, 1, 0]])
     critic = LIA_MAAC("MlpPolicy", tiny_env(n=9, m=3), lia_alpha=2, seed=0, **TINY).critic
     with th.no_grad():
-        _, query, key, value = critic.encode(obs, actions, critic.view.per_task(obs)[..., 6:])
+        _, query, key, value = critic.encode(obs, actions, critic.view.task_part(critic.view.per_task(obs)))
         masked_dense = critic._related_masked(obs, actions, query, key, value)
         gathered = critic._related_gathered(obs, actions, query, key, value)
         assert th.equal(critic._related(obs, actions, query, key, value), masked_dense)
@@ -182,18 +182,34 @@ def test_yaml_trains_through_the_launcher(algo, tmp_path):
     assert rc == 0
 
 
-def test_short_training_beats_random_on_fixed_seeds():
-    """Behaviour, not timing: a fixed small instance and budget, fixed seeds."""
-    config = make_config(n_robots=6, n_tasks=2, max_cycles=40, action_type="discrete")
-    env = make_swarm_vec_env(n_robots=6, n_tasks=2, max_cycles=40, seed=0, n_swarms=2,
+def short_training_model(seed):
+    """MAAC after 3,000 timesteps on N6-M2 (two swarms, 40 steps), environment and model seeded
+    with ``seed``."""
+    env = make_swarm_vec_env(n_robots=6, n_tasks=2, max_cycles=40, seed=seed, n_swarms=2,
                              action_type="discrete", reward_mode="utility", phi3=0.0)
-    model = MAAC("MlpPolicy", env, learning_starts=600, batch_size=16, seed=0, gamma=1.0,
+    model = MAAC("MlpPolicy", env, learning_starts=600, batch_size=16, seed=seed, gamma=1.0,
                  n_steps=10, ent_coef=0.05, policy_kwargs={"hidden": 32})
     model.learn(3000)
-    _, summary = evaluate_methods([("maac", ModelPolicy(model, model.swarm_metadata)), "random"],
-                                  config, n_scenarios=20, first_seed=90000)
+    return model
+
+
+def test_short_training_beats_random_on_fixed_seeds():
+    """Behaviour over five seeds, not timing: N6-M2, 3,000 timesteps a seed, NATU on 20
+    validation scenarios, where random gets -1.767 and greedy -0.723. Per seed 0-4 on an AMD
+    EPYC: AVX2 kernels (its own, and ATEN_CPU_CAPABILITY=avx2) -0.526, -0.531, -0.725, -0.569,
+    -0.675 (mean -0.605); ATEN_CPU_CAPABILITY=default -0.526, -0.531, -0.725, -0.621, -0.675
+    (mean -0.616); untrained models -1.397, -1.528, -1.905, -1.334, -1.615 (mean -1.556). So:
+    the mean over the five beats random by 0.9, every seed beats it by 0.7 and the best seed
+    beats greedy by 0.1 (the smallest figures above: a mean 1.151 over random, a seed 1.042 over
+    it, a best seed 0.197 over greedy); the untrained models fail all three."""
+    config = make_config(n_robots=6, n_tasks=2, max_cycles=40, action_type="discrete")
+    models = [short_training_model(seed) for seed in range(5)]
+    methods = [(f"seed {seed}", ModelPolicy(model, model.swarm_metadata))
+               for seed, model in enumerate(models)]
+    _, summary = evaluate_methods([*methods, "random"], config, n_scenarios=20, first_seed=90000)
     natu = {row["method"]: row["natu_mean"] for row in summary}
-    assert natu["maac"] > natu["random"] + 0.5, natu
+    maac, random, greedy = np.array([natu[name] for name, _ in methods]), natu["random"], natu["greedy"]
+    assert maac.mean() > random + 0.9 and maac.min() > random + 0.7 and maac.max() > greedy + 0.1, natu
 
 
 def test_speed_benchmarks_run():

@@ -3,9 +3,9 @@ import pytest
 import torch as th
 
 from sb3_swarm.algorithms import ALGORITHMS
-from sb3_swarm.common.metadata import ModelMismatchError, read_metadata
 from sb3_swarm.envs import make_swarm_vec_env
 from sb3_swarm.mappo import LIA_MAPPO, MAPPO, MAPPORolloutBuffer, ValueNormalizer
+from sb3_swarm.storage.metadata import ModelMismatchError, read_metadata
 
 ALGOS = [MAPPO, LIA_MAPPO]
 TINY = {"n_steps": 20, "batch_size": 32, "n_epochs": 2, "policy_kwargs": {"hidden": 32}}

@@ -4,13 +4,13 @@ import torch as th
 
 from sb3_swarm.algorithms import ALGORITHMS
 from sb3_swarm.cli import main as cli_main
-from sb3_swarm.common.metadata import ModelMismatchError, read_metadata
 from sb3_swarm.envs import make_config, make_swarm_vec_env
 from sb3_swarm.evaluation import ModelPolicy, evaluate_methods
 from sb3_swarm.linda_qmix import LINDA_QMIX
 from sb3_swarm.linda_qmix.policies import neighbor_indices
 from sb3_swarm.qmix import QMIX, MonotonicMixer
 from sb3_swarm.qmix.policies import masked_q
+from sb3_swarm.storage.metadata import ModelMismatchError, read_metadata
 
 ALGOS = [QMIX, LINDA_QMIX]
 TINY = {"learning_starts": 40, "batch_size": 8, "target_update_interval": 40,
@@ -189,22 +189,40 @@ def test_batch_norm_statistics_reach_the_target_network():
     assert th.equal(online.running_mean, target.running_mean)
 
 
+def short_training_model(cls, seed, fields):
+    """``cls`` after 3,000 timesteps (learning rate 1e-3) on ``fields`` with two swarms,
+    environment and model seeded with ``seed``."""
+    env = make_swarm_vec_env(**fields, seed=seed, n_swarms=2, action_type="discrete",
+                             reward_mode="utility", phi3=0.0)
+    model = cls("MlpPolicy", env, learning_starts=600, batch_size=16, seed=seed, n_steps=10, tau=0.01,
+                target_update_interval=1, learning_rate=1e-3, policy_kwargs={"hidden": 32})
+    model.learn(3000)
+    return model
+
+
 @pytest.mark.parametrize("cls", ALGOS)
 def test_short_training_beats_random_on_fixed_seeds(cls):
-    """Behaviour, not timing: a fixed small instance (a 300 m field, so that every task is
-    reachable within 40 steps) and budget, fixed seeds; measured margins over random: 0.5-0.95
-    NATU with model seeds 0-2 (seed 0: QMIX 0.95, LINDA_QMIX 0.92)."""
+    """Behaviour over five seeds, not timing: N6-M2 in a 300 m field (so that every task is
+    reachable within 40 steps), 3,000 timesteps a seed at learning rate 1e-3 (at SB3's 5e-4
+    LINDA_QMIX's seeds stayed within 0.3 of its untrained models), NATU on 20 validation
+    scenarios, where random gets -0.946 and greedy 0.290. Per seed 0-4 on an AMD EPYC:
+    QMIX with AVX2 kernels (its own, and ATEN_CPU_CAPABILITY=avx2) 0.181, 0.063, 0.183, -0.277,
+    0.202 (mean 0.070), with ATEN_CPU_CAPABILITY=default 0.181, 0.081, 0.183, -0.263, 0.202 (mean
+    0.077), untrained -0.931, -0.975, -0.587, -0.413, 0.072 (mean -0.567); LINDA_QMIX with AVX2
+    -0.207, 0.043, -0.062, -0.008, -0.078 (mean -0.062), with default -0.201, 0.071, -0.073,
+    -0.008, -0.090 (mean -0.060), untrained -0.519, -0.125, -0.301, -1.155, -0.379 (mean -0.496).
+    So: the mean over the five beats random by 0.65 and every seed beats it by 0.3 (the smallest
+    figures above: a mean 0.884 over random, a seed 0.669 over it); the untrained models of both
+    fail both (means 0.379 and 0.450 over random, worst seeds below it)."""
     fields = {"n_robots": 6, "n_tasks": 2, "max_cycles": 40, "field_size": 300.0}
-    env = make_swarm_vec_env(**fields, seed=0, n_swarms=2, action_type="discrete",
-                             reward_mode="utility", phi3=0.0)
-    model = cls("MlpPolicy", env, learning_starts=600, batch_size=16, seed=0, n_steps=10, tau=0.01,
-                target_update_interval=1, policy_kwargs={"hidden": 32})
-    model.learn(3000)
-    config = make_config(**fields, action_type="discrete")
-    _, summary = evaluate_methods([("qmix", ModelPolicy(model, model.swarm_metadata)), "random"],
-                                  config, n_scenarios=20, first_seed=90000)
+    models = [short_training_model(cls, seed, fields) for seed in range(5)]
+    methods = [(f"seed {seed}", ModelPolicy(model, model.swarm_metadata))
+               for seed, model in enumerate(models)]
+    _, summary = evaluate_methods([*methods, "random"], make_config(**fields, action_type="discrete"),
+                                  n_scenarios=20, first_seed=90000)
     natu = {row["method"]: row["natu_mean"] for row in summary}
-    assert natu["qmix"] > natu["random"] + 0.4, natu
+    trained, random = np.array([natu[name] for name, _ in methods]), natu["random"]
+    assert trained.mean() > random + 0.65 and trained.min() > random + 0.3, natu
 
 
 def test_update_benchmark_rows():

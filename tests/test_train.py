@@ -14,7 +14,8 @@ import pytest
 import yaml
 
 from sb3_swarm.cli import main as cli_main
-from sb3_swarm.common.checkpoint import (
+from sb3_swarm.envs import make_config
+from sb3_swarm.storage.checkpoint import (
     CHECKPOINTS,
     LATEST,
     MANIFEST,
@@ -23,8 +24,7 @@ from sb3_swarm.common.checkpoint import (
     read_checkpoint,
     write_checkpoint,
 )
-from sb3_swarm.common.metadata import read_metadata
-from sb3_swarm.envs import make_config
+from sb3_swarm.storage.metadata import read_metadata
 from sb3_swarm.train import train
 from sb3_swarm.zoo import SwarmEvalCallback
 

@@ -6,7 +6,7 @@
 # - actor_arch: set. The per-task actor also reads a permutation-invariant summary of its
 #   neighbours expressed relative to each task (their distance to it against mine, whether
 #   they last chose it, whether they sit on it). Observation layout v2 (each task's room).
-# - imitation: before RL, DAgger (sb3_swarm.common.imitation) from the centralized oracle:
+# - imitation: before RL, DAgger (sb3_swarm.imitation.dagger) from the centralized oracle:
 #   round 0 driven by the oracle, rounds 1-3 by the student, every free robot's state labelled
 #   with the oracle's choice; the student acts on its own observation only (decentralized
 #   execution). Episodes at N60-M10 and at three other scales that are not evaluation presets

@@ -18,8 +18,8 @@ import io
 import json
 from pathlib import Path
 
-from sb3_swarm.common.files import atomic_write_text, move_into_place
-from sb3_swarm.common.runs import DONE
+from sb3_swarm.storage.files import atomic_write_text, move_into_place
+from sb3_swarm.storage.runs import DONE
 
 
 def _relabel_csv(path: Path, names: dict[str, str]) -> None:

@@ -17,9 +17,9 @@ from pathlib import Path
 import numpy as np
 from scipy.stats import spearmanr
 
-from sb3_swarm.common.files import atomic_write_text
 from sb3_swarm.experiments.report.collect import RunsDir, load_runs
 from sb3_swarm.experiments.report.tables import LIA_PAIRS, pairwise_dr
+from sb3_swarm.storage.files import atomic_write_text
 
 # The paper's published figures (../shared/seed, LaTeX tables tab1, tab_lia, tab3, tab_nLIA).
 PAPER_TABLE_I_NATU = {  # N -> method -> NATU

@@ -8,9 +8,6 @@ import numpy as np
 import torch as th
 from gymnasium import spaces
 from stable_baselines3.common.buffers import BaseBuffer
-from stable_baselines3.common.save_util import load_from_pkl
-
-from sb3_swarm.common.metadata import ModelMismatchError
 
 
 class JointSamples(NamedTuple):
@@ -46,6 +43,9 @@ class JointReplayBuffer(BaseBuffer):
         Rewards are summed over up to ``n_steps`` swarm steps (stopping at the episode end
         and at the newest entry); ``next_observations`` is the observation after them and
         ``discounts`` is ``gamma`` to the number of steps summed.
+    optimize_memory_usage
+        SB3's signature (its off-policy base passes it); this buffer always stores each
+        observation once, which is what the option asks of SB3's ``ReplayBuffer``.
     """
 
     def __init__(self, buffer_size: int, observation_space: spaces.Space,
@@ -100,11 +100,26 @@ class JointReplayBuffer(BaseBuffer):
         next_obs = np.asarray(next_obs).reshape(c, n, *self.obs_shape)
         for copy in np.flatnonzero(copy_done):
             self.terminal_observations[(pos, int(copy))] = next_obs[copy].copy()
+        self.newest_next_obs = next_obs.copy()
         self.priorities[pos] = self._max_priority
         self.pos += 1
         if self.pos == self.buffer_size:
             self.full = True
             self.pos = 0
+
+    def end_open_episodes(self) -> None:
+        """End the newest entry of every copy whose episode was in progress as a time-limit
+        truncation, bootstrapping from the observation that followed it: for a resumed run,
+        which starts from a reset (without this the entry's successor would be taken from the
+        next episode's first step)."""
+        next_obs = getattr(self, "newest_next_obs", None)
+        if next_obs is None or (self.pos == 0 and not self.full):
+            return
+        newest = (self.pos - 1) % self.buffer_size
+        for copy in np.flatnonzero(~self.ended[newest]):
+            self.ended[newest, copy] = True
+            self.terminated[newest, copy] = False
+            self.terminal_observations[(newest, int(copy))] = next_obs[copy].copy()
 
     def _valid_positions(self) -> np.ndarray:
         """Positions whose successor is stored (the newest entry's is not, unless it ended)."""
@@ -159,27 +174,6 @@ class JointReplayBuffer(BaseBuffer):
         priority = np.abs(td_errors) + 1e-6
         self.priorities.reshape(-1)[indices] = priority
         self._max_priority = max(self._max_priority, float(priority.max()))
-
-
-class JointReplayMixin:
-    """For algorithms on a :class:`JointReplayBuffer` (put before the SB3 base class):
-    ``load_replay_buffer`` for the joint buffer, which SB3's own refuses (not a ``ReplayBuffer``)."""
-
-    def load_replay_buffer(self, path, truncate_last_traj: bool = True) -> None:
-        """Load a joint replay buffer saved by ``save_replay_buffer``.
-
-        The episodes in progress stay as stored: the joint buffer bootstraps only from
-        entries whose successor was written, so a cut trajectory needs no truncation.
-        """
-        buffer = load_from_pkl(path, self.verbose)
-        if not isinstance(buffer, JointReplayBuffer):
-            raise ValueError(f"{path} does not hold a JointReplayBuffer")
-        if buffer.n_envs != self.n_envs or buffer.n_robots != self.n_robots:
-            raise ModelMismatchError(
-                f"replay buffer of {buffer.n_copies} x {buffer.n_robots} robots does not fit "
-                f"this model's {self.n_envs // self.n_robots} x {self.n_robots}")
-        buffer.device = self.device
-        self.replay_buffer = buffer
 
 
 def uniform_valid_tasks(valid: np.ndarray) -> np.ndarray:

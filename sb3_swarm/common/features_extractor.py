@@ -28,10 +28,9 @@ from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 from sb3_swarm.common.observation import DEFAULT_BIND_DISTANCE, ObservationView, bind_distance_of
 from sb3_swarm.common.torch_layers import ResidualMLP
 from sb3_swarm.envs.config import SwarmConfig
+from sb3_swarm.envs.layout import layouts_of_size
 
 OUTPUTS = ("scores", "embeddings")
-#: Task features of the observation layouts (v2 first: the default).
-LAYOUT_TASK_FEATURES = (11, 10)
 PADDED_SCORE = -1.0  # the score of a padded task slot (the linear heads need finite features)
 
 
@@ -40,8 +39,7 @@ def infer_max_tasks(obs_dim: int, alpha: int) -> int:
 
     Raises ``ValueError`` when no layout fits or two do.
     """
-    fits = {(obs_dim - 6 - 6 * alpha) // (1 + features + alpha) for features in LAYOUT_TASK_FEATURES
-            if obs_dim - 6 - 6 * alpha > 0 and (obs_dim - 6 - 6 * alpha) % (1 + features + alpha) == 0}
+    fits = {layout.max_tasks for layout in layouts_of_size(obs_dim, alpha=alpha)}
     if len(fits) != 1:
         raise ValueError(f"observations of size {obs_dim} with alpha={alpha} fit "
                          f"{'no' if not fits else 'more than one'} swarm layout: give max_tasks")

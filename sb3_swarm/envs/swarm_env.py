@@ -12,7 +12,7 @@ from pettingzoo.utils import parallel_to_aec, wrappers
 
 from sb3_swarm.envs.backends import check_backend, make_world
 from sb3_swarm.envs.config import SwarmConfig, make_config
-from sb3_swarm.envs.layout import OBS_BOUND, observation_layout
+from sb3_swarm.envs.layout import OBS_BOUND, SPEED_SCALE, observation_layout
 from sb3_swarm.envs.render import render_frame
 from sb3_swarm.envs.world import WorldSnapshot
 
@@ -216,8 +216,8 @@ class SwarmTaskAllocationEnv(ParallelEnv, EzPickle):
         tasks = np.zeros((t, 6), dtype=np.float32)
         tasks[:m, 0:2] = world.task_pos / size
         heading = world.task_heading
-        tasks[:m, 2] = np.cos(heading) * world.task_speed / 5.0
-        tasks[:m, 3] = np.sin(heading) * world.task_speed / 5.0
+        tasks[:m, 2] = np.cos(heading) * world.task_speed / SPEED_SCALE
+        tasks[:m, 3] = np.sin(heading) * world.task_speed / SPEED_SCALE
         tasks[:m, 4] = world.task_bound / world.capacity
         tasks[:m, 5] = 1.0
         rewards = np.zeros((n, t), dtype=np.float32)

@@ -12,13 +12,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from sb3_swarm.envs.config import SwarmConfig
-from sb3_swarm.envs.layout import (
-    LAYOUT_TASK_FEATURES,
-    OBS_BOUND,
-    SPEED_SCALE,
-    observation_layout,
-    observation_size,
-)
+from sb3_swarm.envs.observation_writer import ObservationWriter
 
 
 @dataclass(frozen=True)
@@ -61,24 +55,9 @@ class SwarmWorld:
         self.config = config
         self.n_robots = config.n_robots
         self.n_tasks = config.n_tasks
-        self.obs_size = observation_size(config)
-        self._obs = np.zeros((self.n_robots, self.obs_size), dtype=np.float32)
+        self._writer = ObservationWriter(config)
+        self.obs_size = self._writer.layout.size
         self._arange = np.arange(self.n_robots)
-        layout = observation_layout(config)
-        # flat offsets into ``_obs`` of each robot's own-target one-hot and of each
-        # neighbour slot's previous-target one-hot: one-hots are set with ``np.put``
-        self._target_offset = self._arange * self.obs_size + layout["self_target"].start
-        neigh_width = 4 + config.max_tasks + 2
-        self._neighbor_offset = (self._target_offset[:, None] - layout["self_target"].start
-                                 + layout["neighbors"].start + 4
-                                 + np.arange(config.alpha) * neigh_width)
-        # divisors of the neighbour features x, y, vx, vy
-        self._neighbor_scale = np.array([config.field_size] * 2 + [SPEED_SCALE] * 2)[:, None, None]
-        self._task_features = LAYOUT_TASK_FEATURES[config.obs_layout]
-        # v2 keeps every feature in [-OBS_BOUND, OBS_BOUND]; only speeds and relative velocities
-        # can leave it, and only for speeds above the defaults', so they are clipped only then
-        fastest = max(config.robot_speed[1], config.task_speed[1])
-        self._clip_speeds = config.obs_layout == "v2" and 2 * fastest / SPEED_SCALE > OBS_BOUND
         self._seeded = False
 
     # ------------------------------------------------------------------ scenario
@@ -113,8 +92,7 @@ class SwarmWorld:
         self.moved = np.zeros(n)
         self.reward_terms = {key: np.zeros(n) for key in ("travel", "congestion", "task")}
         self._neighbors_cache = None
-        self._obs.fill(0.0)
-        self._hot = np.zeros(0, dtype=np.int64)  # flat indices of the one-hots observe() set
+        self._writer.clear()
         self._seeded = True
 
     def _task_paths(self, pos0: np.ndarray, heading0: np.ndarray,
@@ -417,83 +395,10 @@ class SwarmWorld:
         return np.take_along_axis(idx, order, axis=1), np.take_along_axis(dist, order, axis=1)
 
     def observe(self) -> np.ndarray:
-        """(N, obs_size) float32 observations in the layout of :func:`observation_layout`.
+        """(N, obs_size) float32 observations in the layout of :func:`observation_layout`
+        (:class:`~sb3_swarm.envs.observation_writer.ObservationWriter`).
 
         The returned array is reused by the next call; copy it to keep it.
-
-        Every feature is computed in float64 and rounded to float32 once, when it is
-        written. Robot-task features are computed on (M, N) arrays and neighbour features
-        on (feature, alpha, N) arrays, so that no numpy call broadcasts over a short
-        trailing axis (the original (N, M, 2) layout was slow).
         """
         self._require_reset()
-        cfg, n, m, t = self.config, self.n_robots, self.n_tasks, self.config.max_tasks
-        size = cfg.field_size
-        obs = self._obs
-        # every entry but the one-hots is overwritten below: clear only last call's ones
-        np.put(obs, self._hot, 0.0)
-        pos, vel, heading = self.robot_pos, self.robot_vel, self.robot_heading
-        obs[:, 0:2] = pos / size
-        obs[:, 2] = self.robot_speed / SPEED_SCALE
-        if self._clip_speeds:
-            np.clip(obs[:, 2], -OBS_BOUND, OBS_BOUND, out=obs[:, 2])
-        cos_h, sin_h = np.cos(heading), np.sin(heading)
-        obs[:, 3] = cos_h
-        obs[:, 4] = sin_h
-        obs[:, 5] = ~self.robot_bound
-        has_target = self.robot_target >= 0
-        hot_targets = (self._target_offset + self.robot_target)[has_target]
-        np.put(obs, hot_targets, 1.0)
-        self._hot = hot_targets
-        # tasks: feature f of task j for robot i is tasks_t[f, j, i]
-        start = 6 + t
-        nf = len(self._task_features)
-        tasks_t = obs[:, start:start + t * nf].reshape(n, t, nf)[:, :m].transpose(2, 1, 0)
-        task_pos, task_heading = self.task_pos, self.task_heading
-        rel_x = (task_pos[:, 0, None] - pos[:, 0]) / size
-        rel_y = (task_pos[:, 1, None] - pos[:, 1]) / size
-        tasks_t[0] = rel_x
-        tasks_t[1] = rel_y
-        cos_t, sin_t = np.cos(task_heading)[:, None], np.sin(task_heading)[:, None]
-        tasks_t[2] = (self.task_speed[:, None] * cos_t - vel[:, 0]) / SPEED_SCALE
-        tasks_t[3] = (self.task_speed[:, None] * sin_t - vel[:, 1]) / SPEED_SCALE
-        # cos and sin of (task heading - robot heading) by the angle-difference identities
-        tasks_t[4] = cos_t * cos_h + sin_t * sin_h
-        tasks_t[5] = sin_t * cos_h - cos_t * sin_h
-        tasks_t[6] = np.sqrt(rel_x * rel_x + rel_y * rel_y)
-        bound_fraction = self.task_bound / self.capacity
-        if nf == 11:  # layout v2
-            tasks_t[7] = np.minimum(bound_fraction, 1.0)[:, None]
-            cap = max(cfg.alpha, 1)
-            room = np.minimum(np.maximum(self.capacity - self.task_bound, 0), cap)
-            tasks_t[9] = (room / cap)[:, None]
-        else:
-            tasks_t[7] = bound_fraction[:, None]
-        tasks_t[8] = self.reward.T
-        tasks_t[nf - 1] = 1.0
-        if self._clip_speeds:
-            np.clip(tasks_t[2:4], -OBS_BOUND, OBS_BOUND, out=tasks_t[2:4])
-        # neighbours: relative position and velocity, previous-target one-hot, valid flag
-        alpha = cfg.alpha
-        if alpha > 0:
-            start = start + t * nf
-            width = 4 + t + 2
-            neigh = obs[:, start:start + alpha * width].reshape(n, alpha, width)
-            idx, _ = self.neighbors()
-            valid = idx >= 0
-            all_valid = valid.all()
-            safe = idx if all_valid else np.where(valid, idx, 0)
-            # feature f of neighbour slot k of robot i is rel[f, k, i]
-            state = np.concatenate((pos, vel), axis=1).T  # (4, N): x, y, vx, vy
-            rel = (state.take(safe.T, axis=1) - state[:, None, :]) / self._neighbor_scale
-            neigh.transpose(2, 1, 0)[0:4] = rel if all_valid else rel * valid.T
-            prev = self.robot_target.take(safe)
-            prev[prev < 0] = t
-            flat = self._neighbor_offset + prev
-            hot_neighbors = flat if all_valid else flat[valid]
-            np.put(obs, hot_neighbors, 1.0)
-            self._hot = np.concatenate((hot_targets, hot_neighbors.ravel()))
-            neigh[:, :, -1] = valid
-            if self._clip_speeds:
-                np.clip(neigh[:, :, 2:4], -OBS_BOUND, OBS_BOUND, out=neigh[:, :, 2:4])
-        return obs
+        return self._writer.write(self)

@@ -9,16 +9,16 @@ from typing import Any
 
 import numpy as np
 
-from sb3_swarm.common.metadata import (
+from sb3_swarm.envs.config import SwarmConfig
+from sb3_swarm.envs.world import SwarmWorld
+from sb3_swarm.heuristics import HEURISTICS, PolicyImprovement, is_heuristic, make_heuristic
+from sb3_swarm.storage.metadata import (
     ModelMismatchError,
     check_compatible,
     config_for_model,
     infer_metadata,
     read_metadata,
 )
-from sb3_swarm.envs.config import SwarmConfig
-from sb3_swarm.envs.world import SwarmWorld
-from sb3_swarm.heuristics import HEURISTICS, PolicyImprovement, is_heuristic, make_heuristic
 
 PI_SUFFIX = "+pi"
 
@@ -31,7 +31,7 @@ class ModelPolicy:
     model
         A loaded SB3 model.
     metadata
-        Its swarm metadata (:mod:`sb3_swarm.common.metadata`).
+        Its swarm metadata (:mod:`sb3_swarm.storage.metadata`).
     """
 
     needs_obs = True

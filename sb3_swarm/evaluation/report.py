@@ -10,8 +10,8 @@ from pathlib import Path
 
 import numpy as np
 
-from sb3_swarm.common.files import atomic_write_text
 from sb3_swarm.evaluation.methods import PI_SUFFIX
+from sb3_swarm.storage.files import atomic_write_text
 
 
 def csv_text(rows: list[dict], columns: Sequence[str]) -> str:

@@ -129,7 +129,7 @@ def plot_learning_curve(evaluations: dict[str, np.ndarray], path: str | Path,
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
-    from sb3_swarm.common.files import atomic_save
+    from sb3_swarm.storage.files import atomic_save
 
     fig = Figure(figsize=(6.4, 4.0), dpi=100)
     FigureCanvasAgg(fig)
@@ -158,7 +158,7 @@ def plot_learning_curve(evaluations: dict[str, np.ndarray], path: str | Path,
 
 
 def _load_evaluations(run_dir: Path) -> dict[str, np.ndarray]:
-    from sb3_swarm.common.runs import EVALUATIONS_FILE
+    from sb3_swarm.storage.runs import EVALUATIONS_FILE
 
     path = run_dir / EVALUATIONS_FILE
     if not path.is_file():
@@ -177,8 +177,8 @@ def quickstart(out: str | Path = "runs/quickstart", timesteps: int | None = None
 
     Raises :class:`KeyboardInterrupt` after Ctrl-C (the launcher has written a checkpoint).
     """
-    from sb3_swarm.common.files import atomic_write_text
     from sb3_swarm.evaluation.report import LEGEND
+    from sb3_swarm.storage.files import atomic_write_text
     from sb3_swarm.train import train
 
     timesteps = DEFAULT_TIMESTEPS if timesteps is None else timesteps

@@ -3,32 +3,23 @@
 from __future__ import annotations
 
 import copy
-import warnings
-from typing import Any, ClassVar, TypeVar
+from typing import Any, ClassVar
 
 import numpy as np
 import torch as th
-from gymnasium import spaces
-from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 from stable_baselines3.common.policies import BasePolicy
-from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedule
+from stable_baselines3.common.type_aliases import GymEnv, Schedule
 from stable_baselines3.common.utils import polyak_update
 from torch.nn import functional as F
 
-from sb3_swarm.common.buffers import JointReplayBuffer, JointReplayMixin, JointSamples
-from sb3_swarm.common.env_config import swarm_config_of
-from sb3_swarm.common.loading import SwarmLoadMixin
-from sb3_swarm.common.metadata import (
-    ModelMismatchError,
-)
+from sb3_swarm.common.buffers import JointSamples
+from sb3_swarm.common.off_policy import SwarmOffPolicyAlgorithm
 from sb3_swarm.common.torch_layers import SwarmActor
-from sb3_swarm.envs.config import SwarmConfig
 from sb3_swarm.lia_maddpg.policies import CRITIC_INPUTS, CriticBatch, LIACritic, LIAPolicy
+from sb3_swarm.storage.metadata import ModelMismatchError
 
-SelfLIA_MADDPG = TypeVar("SelfLIA_MADDPG", bound="LIA_MADDPG")
 
-
-class LIA_MADDPG(SwarmLoadMixin, JointReplayMixin, OffPolicyAlgorithm):
+class LIA_MADDPG(SwarmOffPolicyAlgorithm):
     """LIA_MADDPG (paper section 3): a shared deterministic actor over task scores and a
     shared critic G(o_i, a_i, phi_i(o), phi_i(a)) on the locally related robots.
 
@@ -47,9 +38,6 @@ class LIA_MADDPG(SwarmLoadMixin, JointReplayMixin, OffPolicyAlgorithm):
     :param train_freq: update every ``train_freq`` VecEnv steps
     :param gradient_steps: gradient steps per update (-1: as many as VecEnv steps collected)
     :param n_steps: rewards summed over up to ``n_steps`` swarm steps before bootstrapping
-    :param bootstrap: ``"policy"``: the critic's target follows the target actor's next
-        actions (MADDPG); ``"commit"``: it follows the same task choices (every robot keeps
-        its task), so Q(o_i, a_i) values committing to a_i and differs clearly across tasks
     :param critic_input: ``"lia"``, ``"global_mean"``, ``"joint"`` (plain MADDPG) or ``"none"``
     :param critic_task_features: the critic also reads the per-task features of the task its
         action picks (this project's addition; ``False``: the paper's G(o, a, phi(o), phi(a)))
@@ -89,12 +77,15 @@ class LIA_MADDPG(SwarmLoadMixin, JointReplayMixin, OffPolicyAlgorithm):
 
     policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {"MlpPolicy": LIAPolicy}
     algo_name: ClassVar[str] = "lia_maddpg"  # the name its zips carry (sb3_swarm.algorithms)
+    action_type: ClassVar[str] = "continuous"  # per-task scores
+    policy_parts: ClassVar[tuple[str, ...]] = ("actor", "actor_target", "critic", "critic_target",
+                                               "view")
+    optimizers: ClassVar[tuple[str, ...]] = ("actor.optimizer", "critic.optimizer")
     policy: LIAPolicy
     actor: SwarmActor
     actor_target: SwarmActor
     critic: LIACritic
     critic_target: LIACritic
-    replay_buffer: JointReplayBuffer
 
     def __init__(
         self,
@@ -110,7 +101,6 @@ class LIA_MADDPG(SwarmLoadMixin, JointReplayMixin, OffPolicyAlgorithm):
         train_freq: int | tuple[int, str] = 1,
         gradient_steps: int = 1,
         n_steps: int = 1,
-        bootstrap: str = "policy",
         critic_input: str = "lia",
         critic_task_features: bool = True,
         critic_competition: bool | None = None,
@@ -142,19 +132,10 @@ class LIA_MADDPG(SwarmLoadMixin, JointReplayMixin, OffPolicyAlgorithm):
         if critic_competition and critic_input == "none":
             raise ValueError("critic_competition counts other robots' actions: it needs "
                              "critic_input 'lia', 'global_mean' or 'joint', not 'none'")
-        if env is not None and not isinstance(env, str):
-            swarm_config_of(env, type(self).__name__, "continuous")
         super().__init__(policy, env, learning_rate, buffer_size, learning_starts, batch_size,
-                         tau, gamma, train_freq, gradient_steps, action_noise=None,
-                         replay_buffer_class=JointReplayBuffer, policy_kwargs=policy_kwargs,
-                         stats_window_size=stats_window_size, tensorboard_log=tensorboard_log,
-                         verbose=verbose, device=device, seed=seed, sde_support=False,
-                         supported_action_spaces=(spaces.Box,), support_multi_env=True)
+                         tau, gamma, train_freq, gradient_steps, n_steps, max_grad_norm,
+                         stats_window_size, tensorboard_log, policy_kwargs, verbose, seed, device)
         self.actor_learning_rate = actor_learning_rate
-        self.n_steps = n_steps
-        if bootstrap not in ("policy", "commit"):
-            raise ValueError(f"bootstrap={bootstrap!r}: must be 'policy' or 'commit'")
-        self.bootstrap = bootstrap
         self.critic_input = critic_input
         self.critic_task_features, self.critic_competition = critic_task_features, critic_competition
         self.lia_alpha, self.lia_beta = lia_alpha, lia_beta
@@ -165,7 +146,6 @@ class LIA_MADDPG(SwarmLoadMixin, JointReplayMixin, OffPolicyAlgorithm):
         self.gumbel_temperature = gumbel_temperature
         self.entropy_coefficient = entropy_coefficient
         self.logit_regularization = logit_regularization
-        self.max_grad_norm = max_grad_norm
         if isinstance(actor_learning_starts, bool) or not isinstance(actor_learning_starts, int) \
                 or actor_learning_starts < 0:
             raise ValueError(f"actor_learning_starts={actor_learning_starts!r}: must be an integer >= 0")
@@ -182,30 +162,25 @@ class LIA_MADDPG(SwarmLoadMixin, JointReplayMixin, OffPolicyAlgorithm):
             self._setup_model()
 
     # ------------------------------------------------------------------ setup
-    def _setup_model(self) -> None:
-        config = self._bind_swarm_metadata()
-        trained = self.swarm_metadata["trained_n_robots"]
-        if config is not None and self.critic_input == "joint" and trained != config.n_robots:
+    def _policy_options(self) -> dict[str, Any]:
+        trained, n_robots = self.swarm_metadata["trained_n_robots"], self.n_robots
+        if self.critic_input == "joint" and self.env is not None and trained != n_robots:
             raise ModelMismatchError(f"a joint-critic (MADDPG) model is built for n_robots="
-                                     f"{trained}; the env has {config.n_robots}")
-        self.policy_kwargs = {**self.policy_kwargs, **self._observation_kwargs(),
-                              "actor_learning_rate": self.actor_learning_rate,
-                              "critic_input": self.critic_input, "lia_alpha": self.lia_alpha,
-                              "lia_beta": self.lia_beta,
-                              "critic_task_features": self.critic_task_features,
-                              "critic_competition": self.critic_competition}
+                                     f"{trained}; the env has {n_robots}")
+        options = {"actor_learning_rate": self.actor_learning_rate,
+                   "critic_input": self.critic_input, "lia_alpha": self.lia_alpha,
+                   "lia_beta": self.lia_beta, "critic_task_features": self.critic_task_features,
+                   "critic_competition": self.critic_competition}
         if self.critic_input == "joint":
-            self.policy_kwargs["n_robots"] = self.swarm_metadata["trained_n_robots"]
-        self.replay_buffer_kwargs = {"n_robots": self.n_robots,
-                                     "prioritized": self.prioritized_replay,
-                                     "priority_alpha": self.priority_alpha,
-                                     "priority_beta": self.priority_beta,
-                                     "n_steps": self.n_steps, "gamma": self.gamma}
-        with warnings.catch_warnings():
-            # SB3 warns that it does not set up n-step returns itself: the joint buffer does
-            warnings.filterwarnings("ignore", message=".*n_steps.*is ignored")
-            super()._setup_model()
-        self._create_aliases()
+            options["n_robots"] = trained
+        return options
+
+    def _replay_options(self) -> dict[str, Any]:
+        return {"prioritized": self.prioritized_replay, "priority_alpha": self.priority_alpha,
+                "priority_beta": self.priority_beta}
+
+    def _setup_model(self) -> None:
+        super()._setup_model()
         self.teacher = None if self.teacher_start is None else self._frozen_copy(self.actor)
 
     @staticmethod
@@ -235,17 +210,6 @@ class LIA_MADDPG(SwarmLoadMixin, JointReplayMixin, OffPolicyAlgorithm):
         valid = th.isfinite(logits)
         return th.where(valid, teacher.exp() * (teacher - mine), 0.0).sum(-1).mean()
 
-    def _create_aliases(self) -> None:
-        self.actor = self.policy.actor
-        self.actor_target = self.policy.actor_target
-        self.critic = self.policy.critic
-        self.critic_target = self.policy.critic_target
-        self.view = self.policy.view
-
-    @classmethod
-    def _swarm_config_of(cls, env) -> SwarmConfig:
-        return swarm_config_of(env, cls.__name__, "continuous")
-
     # ------------------------------------------------------------------ acting
     def _sample_action(self, learning_starts: int, action_noise=None,
                        n_envs: int = 1) -> tuple[np.ndarray, np.ndarray]:
@@ -262,10 +226,9 @@ class LIA_MADDPG(SwarmLoadMixin, JointReplayMixin, OffPolicyAlgorithm):
         return actions, actions
 
     # ------------------------------------------------------------------ training
-    def _effective_actions(self, obs: th.Tensor, scores: th.Tensor) -> th.Tensor:
-        """(B, N) task each robot acts on: its argmax over valid tasks if free, else its target."""
-        choice = scores.masked_fill(~self.view.valid_tasks(obs), -float("inf")).argmax(-1)
-        return th.where(self.view.free(obs), choice, self.view.own_target(obs))
+    def _choices(self, obs: th.Tensor, scores: th.Tensor) -> th.Tensor:
+        """(B, N) each robot's argmax over its valid tasks of stored scores."""
+        return scores.masked_fill(~self.view.valid_tasks(obs), -float("inf")).argmax(-1)
 
     def _gumbel_q(self, batch: CriticBatch, logits: th.Tensor, free: th.Tensor) -> th.Tensor:
         """(F,) Q of each free robot's straight-through Gumbel-softmax action (``logits``: the
@@ -298,18 +261,16 @@ class LIA_MADDPG(SwarmLoadMixin, JointReplayMixin, OffPolicyAlgorithm):
         next_obs = data.next_observations
         per_task = self.view.per_task(next_obs)
         free = self.view.free(next_obs)
-        if self.bootstrap == "commit":
-            next_actions = actions
-        else:  # _effective_actions, with the target actor run for the free robots only
-            choices = self.actor_target.logits(next_obs[free], per_task[free]).argmax(-1)
-            next_actions = self.view.own_target(next_obs).index_put(free.nonzero(as_tuple=True), choices)
+        # the effective actions, with the target actor run for the free robots only
+        choices = self.actor_target.logits(next_obs[free], per_task[free]).argmax(-1)
+        next_actions = self.view.own_target(next_obs).index_put(free.nonzero(as_tuple=True), choices)
         batch = self.critic_target.encode(next_obs, next_actions, per_task=per_task)
         # a robot that binds earns nothing more: its own episode ends there
         continues = free & (data.terminated[:, None] == 0)
         next_q = th.zeros_like(data.rewards).index_put(
             continues.nonzero(as_tuple=True),
             self.critic_target.score(batch, next_actions[..., None], where=continues)[:, 0])
-        return data.rewards + data.discounts[:, None] * next_q
+        return self._bellman_targets(data, next_q)
 
     def _actor_step(self, obs: th.Tensor, actions: th.Tensor, per_task: th.Tensor,
                     geometry, free: th.Tensor) -> float:
@@ -328,11 +289,7 @@ class LIA_MADDPG(SwarmLoadMixin, JointReplayMixin, OffPolicyAlgorithm):
         kl_weight = self._teacher_weight()
         if kl_weight > 0:
             actor_loss = actor_loss + kl_weight * self._teacher_kl(free_obs, free_tasks, logits)
-        self.actor.optimizer.zero_grad()
-        actor_loss.backward()
-        th.nn.utils.clip_grad_norm_(self.actor.parameters(), self.max_grad_norm)
-        self.actor.optimizer.step()
-        return actor_loss.item()
+        return self._optimizer_step(self.actor.optimizer, actor_loss, self.actor.parameters())
 
     def train(self, gradient_steps: int, batch_size: int = 64) -> None:
         """Algorithm 1: critic on the Bellman target of eq. 18, actor through the critic; every
@@ -356,11 +313,8 @@ class LIA_MADDPG(SwarmLoadMixin, JointReplayMixin, OffPolicyAlgorithm):
             td = q - target_q
             weights = data.weights[:, None].expand_as(free)[free]
             critic_loss = (weights * td.pow(2)).mean()
-            self.critic.optimizer.zero_grad()
-            critic_loss.backward()
-            th.nn.utils.clip_grad_norm_(self.critic.parameters(), self.max_grad_norm)
-            self.critic.optimizer.step()
-            critic_losses.append(critic_loss.item())
+            critic_losses.append(self._optimizer_step(self.critic.optimizer, critic_loss,
+                                                      self.critic.parameters()))
             q_values.append(q.mean().item())
             if self.prioritized_replay:
                 step = free.nonzero(as_tuple=True)[0]
@@ -373,25 +327,12 @@ class LIA_MADDPG(SwarmLoadMixin, JointReplayMixin, OffPolicyAlgorithm):
             polyak_update(self.critic.parameters(), self.critic_target.parameters(), self.tau)
             polyak_update(self.actor.parameters(), self.actor_target.parameters(), self.tau)
 
-        self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
-        if critic_losses:
-            self.logger.record("train/critic_loss", float(np.mean(critic_losses)))
-            self.logger.record("train/q_value", float(np.mean(q_values)))
-        if actor_losses:
-            self.logger.record("train/actor_loss", float(np.mean(actor_losses)))
-
-    def learn(self: SelfLIA_MADDPG, total_timesteps: int, callback: MaybeCallback = None,
-              log_interval: int = 4, tb_log_name: str = "LIA_MADDPG",
-              reset_num_timesteps: bool = True, progress_bar: bool = False) -> SelfLIA_MADDPG:
-        return super().learn(total_timesteps=total_timesteps, callback=callback,
-                             log_interval=log_interval, tb_log_name=tb_log_name,
-                             reset_num_timesteps=reset_num_timesteps, progress_bar=progress_bar)
+        self._record(critic_loss=critic_losses, q_value=q_values, actor_loss=actor_losses)
 
     # ------------------------------------------------------------------ save / load
     def _excluded_save_params(self) -> list[str]:
-        return [*super()._excluded_save_params(), "actor", "critic", "actor_target",
-                "critic_target", "view", "teacher"]
+        return [*super()._excluded_save_params(), "teacher"]
 
     def _get_torch_save_params(self) -> tuple[list[str], list[str]]:
-        teacher = [] if self.teacher_start is None else ["teacher"]
-        return ["policy", "actor.optimizer", "critic.optimizer", *teacher], []
+        saved, _ = super()._get_torch_save_params()
+        return [*saved, *([] if self.teacher_start is None else ["teacher"])], []

@@ -95,7 +95,7 @@ class LIACritic(nn.Module):
             raise ValueError(f"critic_obs={critic_obs!r}: must be 'full' or 'compact'")
         self.critic_obs = critic_obs
         self.task_features, self.use_competition = bool(task_features), competition
-        obs_dim = obs_dim if critic_obs == "full" else 6
+        obs_dim = obs_dim if critic_obs == "full" else view.self_width
         t = view.max_tasks
         if critic_input in ("lia", "global_mean"):
             context_dim = obs_dim + t
@@ -104,7 +104,7 @@ class LIACritic(nn.Module):
             self.joint_embed = nn.Linear(n_robots * (obs_dim + t), hidden)
         else:
             context_dim = 0
-        chosen_dim = view.per_task_input - 6 if self.task_features else 0
+        chosen_dim = view.per_task_input - view.self_width if self.task_features else 0
         # the input layer's column blocks, in the order of the concatenated input
         widths = {"obs": obs_dim, "action": t, "chosen": chosen_dim, "context": context_dim,
                   "competition": int(competition)}
@@ -114,7 +114,7 @@ class LIACritic(nn.Module):
 
     def features(self, obs: th.Tensor) -> th.Tensor:
         """What the critic reads of a robot's observation (``critic_obs``)."""
-        return obs if self.critic_obs == "full" else obs[..., 0:6]
+        return obs if self.critic_obs == "full" else self.view.self_block(obs)
 
     def _weight(self, name: str) -> th.Tensor:
         """(H, width) the input layer's columns of one input."""
@@ -139,7 +139,7 @@ class LIACritic(nn.Module):
         task_features = None
         if self.task_features:
             per_task = self.view.per_task(obs) if per_task is None else per_task
-            task_features = per_task[..., 6:]
+            task_features = self.view.task_part(per_task)
         projected = None
         if self.critic_input in ("lia", "global_mean"):
             # the observation's term and the aggregated values' observation part in one product
@@ -256,7 +256,7 @@ class LIAPolicy(TargetActorCriticPolicy):
     Parameters
     ----------
     observation_space, action_space
-        Per-robot spaces (layout v1 observations, ``Box(-1, 1, (max_tasks,))`` scores).
+        Per-robot spaces (swarm observations of any layout version, ``Box(-1, 1, (max_tasks,))`` scores).
     lr_schedule
         Critic learning-rate schedule.
     max_tasks, obs_alpha

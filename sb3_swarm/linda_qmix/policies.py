@@ -27,19 +27,11 @@ from sb3_swarm.qmix.policies import AgentQNetwork, QMIXPolicy
 LOG_STD_RANGE = (-5.0, 2.0)
 
 
-def slot_width(max_tasks: int) -> int:
-    """Width of one neighbour block: relative position and velocity, previous-target
-    one-hot over ``max_tasks`` plus "none", valid."""
-    return 4 + max_tasks + 2
-
-
 def neighbor_slots(view: ObservationView, obs: th.Tensor) -> tuple[th.Tensor, th.Tensor]:
-    """(..., alpha, slot_width) neighbour blocks of the observation and their (..., alpha)
+    """(..., alpha, neighbour width) neighbour blocks of the observation and their (..., alpha)
     valid flags."""
-    width = slot_width(view.max_tasks)
-    start = view.neighbors_start
-    slots = obs[..., start:start + view.alpha * width].unflatten(-1, (view.alpha, width))
-    return slots, slots[..., -1] > 0.5
+    slots = view.neighbors(obs)
+    return slots, view.neighbor_feature(slots, "valid") > 0.5
 
 
 def neighbor_indices(view: ObservationView, obs: th.Tensor) -> th.Tensor:
@@ -71,7 +63,7 @@ class AwareQNetwork(nn.Module):
                  normalization: str, arch: str, awareness_dim: int, awareness_hidden: int) -> None:
         super().__init__()
         self.view, self.awareness_dim = view, awareness_dim
-        width, h, out = slot_width(view.max_tasks), awareness_hidden, 2 * awareness_dim
+        width, h, out = view.layout.neighbor_width, awareness_hidden, 2 * awareness_dim
         self.own = nn.Linear(obs_dim, h)
         self.encoder_own, self.encoder_slot = nn.Linear(h, h), nn.Linear(width, h, bias=False)
         self.encoder_out = nn.Linear(h, out)

@@ -9,33 +9,21 @@ are left out of the losses.
 
 from __future__ import annotations
 
-import warnings
-from typing import Any, ClassVar, TypeVar
+from typing import Any, ClassVar
 
 import numpy as np
 import torch as th
-from gymnasium import spaces
-from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 from stable_baselines3.common.policies import BasePolicy
-from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedule
+from stable_baselines3.common.type_aliases import GymEnv, Schedule
 from stable_baselines3.common.utils import polyak_update
 
-from sb3_swarm.common.buffers import (
-    JointReplayBuffer,
-    JointReplayMixin,
-    JointSamples,
-    uniform_valid_tasks,
-)
-from sb3_swarm.common.env_config import swarm_config_of
-from sb3_swarm.common.loading import SwarmLoadMixin
+from sb3_swarm.common.buffers import JointSamples, uniform_valid_tasks
+from sb3_swarm.common.off_policy import SwarmOffPolicyAlgorithm
 from sb3_swarm.common.torch_layers import SwarmActor
-from sb3_swarm.envs.config import SwarmConfig
 from sb3_swarm.maac.policies import ATTENTIONS, AttentionCritic, MAACPolicy, log_softmax_of
 
-SelfMAAC = TypeVar("SelfMAAC", bound="MAAC")
 
-
-class MAAC(SwarmLoadMixin, JointReplayMixin, OffPolicyAlgorithm):
+class MAAC(SwarmOffPolicyAlgorithm):
     """MAAC: a shared soft actor and a shared multi-head attention critic over the other robots.
 
     Units as in SB3: ``total_timesteps``, ``learning_starts`` and ``buffer_size`` count robot
@@ -75,12 +63,15 @@ class MAAC(SwarmLoadMixin, JointReplayMixin, OffPolicyAlgorithm):
     policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {"MlpPolicy": MAACPolicy}
     algo_name: ClassVar[str] = "maac"  # the name its zips carry (sb3_swarm.algorithms)
     default_attention: ClassVar[str] = "dense"
+    action_type: ClassVar[str] = "discrete"
+    policy_parts: ClassVar[tuple[str, ...]] = ("actor", "actor_target", "critic", "critic_target",
+                                               "view")
+    optimizers: ClassVar[tuple[str, ...]] = ("actor.optimizer", "critic.optimizer")
     policy: MAACPolicy
     actor: SwarmActor
     actor_target: SwarmActor
     critic: AttentionCritic
     critic_target: AttentionCritic
-    replay_buffer: JointReplayBuffer
 
     def __init__(
         self,
@@ -116,42 +107,21 @@ class MAAC(SwarmLoadMixin, JointReplayMixin, OffPolicyAlgorithm):
             raise ValueError(f"attention={attention!r}: must be one of {ATTENTIONS}")
         if ent_coef < 0:
             raise ValueError(f"ent_coef={ent_coef!r}: must be >= 0")
-        if env is not None and not isinstance(env, str):
-            swarm_config_of(env, type(self).__name__, "discrete")
         super().__init__(policy, env, learning_rate, buffer_size, learning_starts, batch_size,
-                         tau, gamma, train_freq, gradient_steps, action_noise=None,
-                         replay_buffer_class=JointReplayBuffer, policy_kwargs=policy_kwargs,
-                         stats_window_size=stats_window_size, tensorboard_log=tensorboard_log,
-                         verbose=verbose, device=device, seed=seed, sde_support=False,
-                         supported_action_spaces=(spaces.Discrete,), support_multi_env=True)
-        self.actor_learning_rate = actor_learning_rate
-        self.n_steps, self.ent_coef = n_steps, ent_coef
+                         tau, gamma, train_freq, gradient_steps, n_steps, max_grad_norm,
+                         stats_window_size, tensorboard_log, policy_kwargs, verbose, seed, device)
+        self.actor_learning_rate, self.ent_coef = actor_learning_rate, ent_coef
         self.attention, self.attention_heads = attention, attention_heads
         self.lia_alpha, self.lia_beta = lia_alpha, lia_beta
-        self.logit_regularization, self.max_grad_norm = logit_regularization, max_grad_norm
+        self.logit_regularization = logit_regularization
         if _init_setup_model:
             self._setup_model()
 
     # ------------------------------------------------------------------ setup
-    def _setup_model(self) -> None:
-        self._bind_swarm_metadata()
-        self.policy_kwargs = {**self.policy_kwargs, **self._observation_kwargs(),
-                              "actor_learning_rate": self.actor_learning_rate,
-                              "attention": self.attention, "attention_heads": self.attention_heads,
-                              "lia_alpha": self.lia_alpha, "lia_beta": self.lia_beta}
-        self.replay_buffer_kwargs = {"n_robots": self.n_robots, "n_steps": self.n_steps,
-                                     "gamma": self.gamma}
-        with warnings.catch_warnings():
-            # SB3 warns that it does not set up n-step returns itself: the joint buffer does
-            warnings.filterwarnings("ignore", message=".*n_steps.*is ignored")
-            super()._setup_model()
-        self.actor, self.actor_target = self.policy.actor, self.policy.actor_target
-        self.critic, self.critic_target = self.policy.critic, self.policy.critic_target
-        self.view = self.policy.view
-
-    @classmethod
-    def _swarm_config_of(cls, env) -> SwarmConfig:
-        return swarm_config_of(env, cls.__name__, "discrete")
+    def _policy_options(self) -> dict[str, Any]:
+        return {"actor_learning_rate": self.actor_learning_rate, "attention": self.attention,
+                "attention_heads": self.attention_heads, "lia_alpha": self.lia_alpha,
+                "lia_beta": self.lia_beta}
 
     # ------------------------------------------------------------------ acting
     def _sample_action(self, learning_starts: int, action_noise=None,
@@ -165,10 +135,6 @@ class MAAC(SwarmLoadMixin, JointReplayMixin, OffPolicyAlgorithm):
         return actions, actions
 
     # ------------------------------------------------------------------ training
-    def _effective(self, obs: th.Tensor, choices: th.Tensor) -> th.Tensor:
-        """(B, N) task each robot acts on: its choice if free, else its target."""
-        return th.where(self.view.free(obs), choices, self.view.own_target(obs))
-
     @th.no_grad()
     def _target_q(self, data: JointSamples) -> th.Tensor:
         """(B, N) soft TD targets; the target actor and the Q head run for the robots free at
@@ -185,7 +151,7 @@ class MAAC(SwarmLoadMixin, JointReplayMixin, OffPolicyAlgorithm):
         next_q = self.critic_target.score(mixed[free], tasks[free])
         next_v = th.zeros_like(data.rewards).index_put(
             index, (log_probs.exp() * (next_q - self.ent_coef * log_probs)).sum(-1))
-        return data.rewards + data.discounts[:, None] * (1.0 - data.terminated[:, None]) * next_v
+        return self._bellman_targets(data, next_v)
 
     def _critic_step(self, obs: th.Tensor, actions: th.Tensor, per_task: th.Tensor,
                      target_q: th.Tensor, free: th.Tensor, n_free: th.Tensor) -> tuple[float, float]:
@@ -194,11 +160,8 @@ class MAAC(SwarmLoadMixin, JointReplayMixin, OffPolicyAlgorithm):
         chosen = tasks.gather(-2, actions[..., None, None].expand(-1, -1, 1, tasks.shape[-1]))
         q = self.critic.score(mixed, chosen)[..., 0]
         critic_loss = (free * (q - target_q).pow(2)).sum() / n_free
-        self.critic.optimizer.zero_grad()
-        critic_loss.backward()
-        th.nn.utils.clip_grad_norm_(self.critic.parameters(), self.max_grad_norm)
-        self.critic.optimizer.step()
-        return critic_loss.item(), ((q * free).sum() / n_free).item()
+        loss = self._optimizer_step(self.critic.optimizer, critic_loss, self.critic.parameters())
+        return loss, ((q * free).sum() / n_free).item()
 
     def _actor_step(self, obs: th.Tensor, per_task: th.Tensor, free: th.Tensor,
                     n_free: th.Tensor) -> tuple[float, float]:
@@ -220,12 +183,9 @@ class MAAC(SwarmLoadMixin, JointReplayMixin, OffPolicyAlgorithm):
         actor_loss = (free * log_pi * (self.ent_coef * log_pi - advantage).detach()).sum() / n_free
         actor_loss = actor_loss + self.logit_regularization * \
             logits.masked_fill(~th.isfinite(logits), 0.0).pow(2).mean()
-        self.actor.optimizer.zero_grad()
-        actor_loss.backward()
-        th.nn.utils.clip_grad_norm_(self.actor.parameters(), self.max_grad_norm)
-        self.actor.optimizer.step()
+        loss = self._optimizer_step(self.actor.optimizer, actor_loss, self.actor.parameters())
         entropy = -(free * (probs * log_probs.detach()).sum(-1)).sum() / n_free
-        return actor_loss.item(), entropy.item()
+        return loss, entropy.item()
 
     def train(self, gradient_steps: int, batch_size: int = 64) -> None:
         """Soft TD targets for the attention critic, counterfactual-advantage actor updates;
@@ -239,7 +199,7 @@ class MAAC(SwarmLoadMixin, JointReplayMixin, OffPolicyAlgorithm):
             obs = data.observations
             free = self.view.free(obs).float()
             n_free = free.sum().clamp_min(1.0)
-            actions = self._effective(obs, data.actions[..., 0].long())
+            actions = self._effective_actions(obs, data.actions)
             per_task = self.view.per_task(obs)
             critic_loss, q_value = self._critic_step(obs, actions, per_task, self._target_q(data),
                                                      free, n_free)
@@ -251,26 +211,8 @@ class MAAC(SwarmLoadMixin, JointReplayMixin, OffPolicyAlgorithm):
             q_values.append(q_value)
             entropies.append(entropy)
 
-        self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
-        self.logger.record("train/critic_loss", float(np.mean(critic_losses)))
-        self.logger.record("train/actor_loss", float(np.mean(actor_losses)))
-        self.logger.record("train/q_value", float(np.mean(q_values)))
-        self.logger.record("train/entropy", float(np.mean(entropies)))
-
-    def learn(self: SelfMAAC, total_timesteps: int, callback: MaybeCallback = None,
-              log_interval: int = 4, tb_log_name: str = "MAAC", reset_num_timesteps: bool = True,
-              progress_bar: bool = False) -> SelfMAAC:
-        return super().learn(total_timesteps=total_timesteps, callback=callback,
-                             log_interval=log_interval, tb_log_name=tb_log_name,
-                             reset_num_timesteps=reset_num_timesteps, progress_bar=progress_bar)
-
-    # ------------------------------------------------------------------ save / load
-    def _excluded_save_params(self) -> list[str]:
-        return [*super()._excluded_save_params(), "actor", "critic", "actor_target",
-                "critic_target", "view"]
-
-    def _get_torch_save_params(self) -> tuple[list[str], list[str]]:
-        return ["policy", "actor.optimizer", "critic.optimizer"], []
+        self._record(critic_loss=critic_losses, actor_loss=actor_losses, q_value=q_values,
+                     entropy=entropies)
 
 
 class LIA_MAAC(MAAC):

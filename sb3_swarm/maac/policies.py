@@ -109,7 +109,7 @@ class AttentionCritic(nn.Module):
         self.view, self.attention, self.heads = view, attention, heads
         self.normalization = normalization
         self.lia_alpha, self.lia_beta, self.min_distance = lia_alpha, lia_beta, min_distance
-        t, task_input = view.max_tasks, view.per_task_input - 6  # per-task input without self block
+        t, task_input = view.max_tasks, view.per_task_input - view.self_width  # without self block
         self.state_encoder = nn.Sequential(nn.Linear(obs_dim, hidden), nn.LeakyReLU())
         self.action_encoder = nn.Sequential(nn.Linear(obs_dim + t + task_input, hidden), nn.LeakyReLU())
         self.query = nn.Linear(hidden, hidden, bias=False)
@@ -219,7 +219,7 @@ class AttentionCritic(nn.Module):
             The view's :meth:`~ObservationView.per_task` of ``obs`` where the caller has it.
         """
         per_task = self.view.per_task(obs) if per_task is None else per_task
-        tasks = per_task[..., 6:]
+        tasks = self.view.task_part(per_task)
         state, query, key, value = self.encode(obs, actions, tasks)
         if self.attention == "dense":
             attended = self._dense(query, key, value)
@@ -261,7 +261,7 @@ class MAACPolicy(TargetActorCriticPolicy):
     Parameters
     ----------
     observation_space, action_space
-        Per-robot spaces (layout v1 observations, ``Discrete(max_tasks)``).
+        Per-robot spaces (swarm observations of any layout version, ``Discrete(max_tasks)``).
     lr_schedule
         Critic learning-rate schedule.
     max_tasks, obs_alpha

@@ -24,12 +24,9 @@ from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedule
 from stable_baselines3.common.utils import explained_variance, obs_as_tensor
-from stable_baselines3.common.vec_env import VecEnv, unwrap_vec_normalize
+from stable_baselines3.common.vec_env import VecEnv
 
-from sb3_swarm.common.env_config import swarm_config_of
 from sb3_swarm.common.loading import SwarmLoadMixin
-from sb3_swarm.common.metadata import check_compatible
-from sb3_swarm.envs.config import SwarmConfig
 from sb3_swarm.mappo.policies import CENTRALIZED_VALUES, MAPPOPolicy, context_size
 
 SelfMAPPO = TypeVar("SelfMAPPO", bound="MAPPO")
@@ -187,6 +184,7 @@ class MAPPO(SwarmLoadMixin, PPO):
 
     policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {"MlpPolicy": MAPPOPolicy}
     algo_name: ClassVar[str] = "mappo"  # the name its zips carry (sb3_swarm.algorithms)
+    action_type: ClassVar[str] = "discrete"
     default_centralized_value: ClassVar[str] = "global"
     policy: MAPPOPolicy
     rollout_buffer: MAPPORolloutBuffer
@@ -227,7 +225,7 @@ class MAPPO(SwarmLoadMixin, PPO):
             raise ValueError(f"centralized_value={centralized_value!r}: must be one of "
                              f"{CENTRALIZED_VALUES}")
         if env is not None and not isinstance(env, str):
-            swarm_config_of(env, type(self).__name__, "discrete")
+            self._swarm_config_of(env)
         with warnings.catch_warnings():
             # PPO's advice on batch_size against n_steps * n_envs does not apply: MAPPO's
             # minibatches are drawn from the free robots' transitions only
@@ -263,22 +261,6 @@ class MAPPO(SwarmLoadMixin, PPO):
         self.rollout_buffer_kwargs = {"context_dim": context_size(
             self.centralized_value, self.observation_space.shape[0], max_tasks)}
         super()._setup_model()
-
-    def set_env(self, env: GymEnv, force_reset: bool = True) -> None:
-        """Set a new env (same number of sub-envs); refuses one the model does not fit."""
-        config = self._swarm_config_of(self._wrap_env(env, self.verbose))
-        check_compatible(self.swarm_metadata, config)
-        super().set_env(env, force_reset=force_reset)
-        self.n_robots = config.n_robots
-
-    @classmethod
-    def _swarm_config_of(cls, env) -> SwarmConfig:
-        normalizer = unwrap_vec_normalize(env) if isinstance(env, VecEnv) else None
-        if normalizer is not None and getattr(normalizer, "norm_obs", False):
-            raise ValueError(f"{cls.__name__} reads positions and task flags from the raw "
-                             "observations: use VecNormalize(norm_obs=False) (reward "
-                             "normalisation is fine)")
-        return swarm_config_of(env, cls.__name__, "discrete")
 
     # ------------------------------------------------------------------ rollouts
     def _joint(self, obs: th.Tensor) -> th.Tensor:

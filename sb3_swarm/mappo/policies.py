@@ -100,7 +100,7 @@ class MAPPOPolicy(BasePolicy):
     Parameters
     ----------
     observation_space, action_space
-        Per-robot spaces (layout v1 observations, ``Discrete(max_tasks)``).
+        Per-robot spaces (swarm observations of any layout version, ``Discrete(max_tasks)``).
     lr_schedule
         Learning-rate schedule (one Adam over actor and value head, as SB3's PPO).
     max_tasks, obs_alpha
@@ -217,8 +217,7 @@ class MAPPOPolicy(BasePolicy):
             n = joint_obs.shape[1]
             pooled = th.cat([joint_obs.mean(1), joint_obs.amax(1)], dim=-1)
             return pooled[:, None, :].expand(-1, n, -1)
-        t = self.max_tasks
-        slots = joint_obs[..., 6:6 + t]
+        slots = self.view.targets(joint_obs)
         has_target = slots.sum(-1) > 0.5
         index = th.arange(joint_obs.shape[1], device=joint_obs.device).expand(joint_obs.shape[:2])
         # a robot without a target yet relates to nobody by action: a sentinel of its own

@@ -132,7 +132,7 @@ class QMIXPolicy(BasePolicy):
     Parameters
     ----------
     observation_space, action_space
-        Per-robot spaces (layout v1 observations, ``Discrete(max_tasks)``).
+        Per-robot spaces (swarm observations of any layout version, ``Discrete(max_tasks)``).
     lr_schedule
         Learning-rate schedule (one Adam over agent network and mixer).
     max_tasks, obs_alpha

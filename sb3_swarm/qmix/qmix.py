@@ -2,33 +2,20 @@
 
 from __future__ import annotations
 
-import warnings
-from typing import Any, ClassVar, TypeVar
+from typing import Any, ClassVar
 
 import numpy as np
 import torch as th
-from gymnasium import spaces
-from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 from stable_baselines3.common.policies import BasePolicy
-from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedule
+from stable_baselines3.common.type_aliases import GymEnv, Schedule
 from stable_baselines3.common.utils import LinearSchedule, get_parameters_by_name, polyak_update
-from stable_baselines3.common.vec_env import unwrap_vec_normalize
 
-from sb3_swarm.common.buffers import (
-    JointReplayBuffer,
-    JointReplayMixin,
-    JointSamples,
-    uniform_valid_tasks,
-)
-from sb3_swarm.common.env_config import swarm_config_of
-from sb3_swarm.common.loading import SwarmLoadMixin
-from sb3_swarm.envs.config import SwarmConfig
+from sb3_swarm.common.buffers import JointSamples, uniform_valid_tasks
+from sb3_swarm.common.off_policy import SwarmOffPolicyAlgorithm
 from sb3_swarm.qmix.policies import QMIXPolicy
 
-SelfQMIX = TypeVar("SelfQMIX", bound="QMIX")
 
-
-class QMIX(SwarmLoadMixin, JointReplayMixin, OffPolicyAlgorithm):
+class QMIX(SwarmOffPolicyAlgorithm):
     """QMIX: a shared agent Q network, a monotonic mixer of the free robots' Q-values into
     Q_tot (:class:`~sb3_swarm.qmix.policies.MonotonicMixer`, any N), double-Q targets.
 
@@ -71,8 +58,8 @@ class QMIX(SwarmLoadMixin, JointReplayMixin, OffPolicyAlgorithm):
     policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {"MlpPolicy": QMIXPolicy}
     #: The name this class's zips carry.
     algo_name: ClassVar[str] = "qmix"
+    action_type: ClassVar[str] = "discrete"
     policy: QMIXPolicy
-    replay_buffer: JointReplayBuffer
     exploration_schedule: Schedule
 
     def __init__(
@@ -101,14 +88,9 @@ class QMIX(SwarmLoadMixin, JointReplayMixin, OffPolicyAlgorithm):
         device: th.device | str = "auto",
         _init_setup_model: bool = True,
     ) -> None:
-        if env is not None and not isinstance(env, str):
-            swarm_config_of(env, type(self).__name__, "discrete")
         super().__init__(policy, env, learning_rate, buffer_size, learning_starts, batch_size,
-                         tau, gamma, train_freq, gradient_steps, action_noise=None,
-                         replay_buffer_class=JointReplayBuffer, policy_kwargs=policy_kwargs,
-                         stats_window_size=stats_window_size, tensorboard_log=tensorboard_log,
-                         verbose=verbose, device=device, seed=seed, sde_support=False,
-                         supported_action_spaces=(spaces.Discrete,), support_multi_env=True)
+                         tau, gamma, train_freq, gradient_steps, n_steps, max_grad_norm,
+                         stats_window_size, tensorboard_log, policy_kwargs, verbose, seed, device)
         if not 0.0 <= exploration_final_eps <= exploration_initial_eps <= 1.0:
             raise ValueError("exploration epsilons must satisfy 0 <= exploration_final_eps <= "
                              f"exploration_initial_eps <= 1, got {exploration_final_eps} and "
@@ -116,39 +98,20 @@ class QMIX(SwarmLoadMixin, JointReplayMixin, OffPolicyAlgorithm):
         if not isinstance(target_update_interval, int) or target_update_interval < 1:
             raise ValueError(f"target_update_interval={target_update_interval!r}: must be an "
                              "integer >= 1 (timesteps)")
-        self.n_steps = n_steps
         self.target_update_interval = target_update_interval
         self.exploration_fraction = exploration_fraction
         self.exploration_initial_eps = exploration_initial_eps
         self.exploration_final_eps = exploration_final_eps
         self.exploration_rate = exploration_initial_eps
-        self.max_grad_norm = max_grad_norm
         self._n_calls = 0
         if _init_setup_model:
             self._setup_model()
 
     # ------------------------------------------------------------------ setup
     def _setup_model(self) -> None:
-        self._bind_swarm_metadata()
-        self.policy_kwargs = {**self.policy_kwargs, **self._observation_kwargs()}
-        self.replay_buffer_kwargs = {"n_robots": self.n_robots, "n_steps": self.n_steps,
-                                     "gamma": self.gamma}
-        with warnings.catch_warnings():
-            # SB3 warns that it does not set up n-step returns itself: the joint buffer does
-            warnings.filterwarnings("ignore", message=".*n_steps.*is ignored")
-            super()._setup_model()
-        self.view = self.policy.view
+        super()._setup_model()
         self.exploration_schedule = LinearSchedule(
             self.exploration_initial_eps, self.exploration_final_eps, self.exploration_fraction)
-
-    @classmethod
-    def _swarm_config_of(cls, env) -> SwarmConfig:
-        config = swarm_config_of(env, cls.__name__, "discrete")
-        normalizer = unwrap_vec_normalize(env)
-        if normalizer is not None and getattr(normalizer, "norm_obs", False):
-            raise ValueError(f"{cls.__name__} reads positions and task flags from the raw "
-                             "observations: use VecNormalize(norm_obs=False)")
-        return config
 
     # ------------------------------------------------------------------ acting
     def _sample_action(self, learning_starts: int, action_noise=None,
@@ -177,10 +140,6 @@ class QMIX(SwarmLoadMixin, JointReplayMixin, OffPolicyAlgorithm):
         self.logger.record("rollout/exploration_rate", self.exploration_rate)
 
     # ------------------------------------------------------------------ training
-    def _effective_actions(self, obs: th.Tensor, actions: th.Tensor) -> th.Tensor:
-        """(B, N) task each robot acts on: the sent one if free, else its target."""
-        return th.where(self.view.free(obs), actions, self.view.own_target(obs))
-
     def train(self, gradient_steps: int, batch_size: int = 32) -> None:
         """TD regression of Q_tot on the team reward with double-Q targets."""
         self.policy.set_training_mode(True)
@@ -191,7 +150,7 @@ class QMIX(SwarmLoadMixin, JointReplayMixin, OffPolicyAlgorithm):
             data: JointSamples = self.replay_buffer.sample(batch_size)
             obs, next_obs = data.observations, data.next_observations
             free = self.view.free(obs)
-            actions = self._effective_actions(obs, data.actions[..., 0].long())
+            actions = self._effective_actions(obs, data.actions)
             with th.no_grad():
                 next_free = self.view.free(next_obs)
                 # the agent networks run for the free robots only: the mixer reads no other
@@ -209,30 +168,8 @@ class QMIX(SwarmLoadMixin, JointReplayMixin, OffPolicyAlgorithm):
             if aux_loss is not None:
                 loss = loss + aux_loss
                 auxiliary.append(aux_loss.item())
-            self.policy.optimizer.zero_grad()
-            loss.backward()
-            th.nn.utils.clip_grad_norm_(self.policy.trained_parameters(), self.max_grad_norm)
-            self.policy.optimizer.step()
-            losses.append(loss.item())
+            losses.append(self._optimizer_step(self.policy.optimizer, loss,
+                                               self.policy.trained_parameters()))
             q_totals.append(q_total.mean().item())
 
-        self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
-        self.logger.record("train/loss", float(np.mean(losses)))
-        self.logger.record("train/q_total", float(np.mean(q_totals)))
-        if auxiliary:
-            self.logger.record("train/auxiliary_loss", float(np.mean(auxiliary)))
-
-    def learn(self: SelfQMIX, total_timesteps: int, callback: MaybeCallback = None,
-              log_interval: int = 4, tb_log_name: str | None = None,
-              reset_num_timesteps: bool = True, progress_bar: bool = False) -> SelfQMIX:
-        return super().learn(total_timesteps=total_timesteps, callback=callback,
-                             log_interval=log_interval,
-                             tb_log_name=tb_log_name or self.algo_name.upper(),
-                             reset_num_timesteps=reset_num_timesteps, progress_bar=progress_bar)
-
-    # ------------------------------------------------------------------ save / load
-    def _excluded_save_params(self) -> list[str]:
-        return [*super()._excluded_save_params(), "view"]
-
-    def _get_torch_save_params(self) -> tuple[list[str], list[str]]:
-        return ["policy", "policy.optimizer"], []
+        self._record(loss=losses, q_total=q_totals, auxiliary_loss=auxiliary)

@@ -10,10 +10,10 @@ from typing import Any
 
 import numpy as np
 
-from sb3_swarm.common.files import move_into_place, temporary_sibling
 from sb3_swarm.envs.backends import BACKENDS, check_backend, make_world  # noqa: F401
 from sb3_swarm.envs.config import SwarmConfig
 from sb3_swarm.envs.world import SwarmWorld
+from sb3_swarm.storage.files import move_into_place, temporary_sibling
 from sb3_swarm.visuals.frames import field_picture, labelled_frame, status_line
 
 VIDEO_SUFFIXES = (".gif", ".mp4")

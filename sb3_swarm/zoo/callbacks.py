@@ -10,14 +10,14 @@ from typing import Any
 import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback, EventCallback
 
-from sb3_swarm.common.files import atomic_save, atomic_save_model
-from sb3_swarm.common.runs import EVALUATIONS_FILE
 from sb3_swarm.envs.config import SwarmConfig
 from sb3_swarm.envs.world import SwarmWorld
 from sb3_swarm.evaluation import HELD_OUT_FIRST_SEED, VALIDATION_FIRST_SEED, ModelPolicy
 from sb3_swarm.evaluation.evaluate import run_episode, scenario_bounds
 from sb3_swarm.evaluation.progress import Progress
 from sb3_swarm.heuristics import GreedyPolicy, LocalAuctionPolicy
+from sb3_swarm.storage.files import atomic_save, atomic_save_model
+from sb3_swarm.storage.runs import EVALUATIONS_FILE
 
 
 class _NormalizedModelPolicy(ModelPolicy):
@@ -141,7 +141,7 @@ class SwarmEvalCallback(EventCallback):
         metadata = getattr(self.model, "swarm_metadata", None)
         if metadata is None:
             raise ValueError("the model has no swarm_metadata: set it with "
-                             "sb3_swarm.common.metadata.make_metadata before training")
+                             "sb3_swarm.storage.metadata.make_metadata before training")
         vec_normalize = self.model.get_vec_normalize_env()
         if vec_normalize is not None:
             return _NormalizedModelPolicy(self.model, metadata, vec_normalize)

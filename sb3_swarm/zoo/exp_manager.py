@@ -31,32 +31,29 @@ from collections import OrderedDict
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 import optuna
 import yaml
 from rl_zoo3.exp_manager import ExperimentManager
 from rl_zoo3.hyperparams_opt import HYPERPARAMS_SAMPLER
 from rl_zoo3.utils import ALGOS, get_callback_list
 from stable_baselines3.common.base_class import BaseAlgorithm
-from stable_baselines3.common.save_util import load_from_pkl
 from stable_baselines3.common.vec_env import VecEnv, VecFrameStack, VecNormalize
 
-from sb3_swarm.algorithms import ALGORITHMS
-from sb3_swarm.common.checkpoint import (
-    LAST_OBS,
+from sb3_swarm.algorithms import ALGORITHMS, UnknownAlgorithmError, get_algorithm
+from sb3_swarm.common.features_extractor import fit_extractor_to_env
+from sb3_swarm.envs.config import ConfigError, SwarmConfig, make_config, parse_preset
+from sb3_swarm.envs.vec_env import make_swarm_vec_env
+from sb3_swarm.errors import SwarmError
+from sb3_swarm.imitation.dagger import check_imitation_settings, imitate
+from sb3_swarm.storage.checkpoint import (
     REPLAY_BUFFER,
     VECNORMALIZE,
     Checkpoint,
     CheckpointError,
     write_checkpoint,
 )
-from sb3_swarm.common.features_extractor import fit_extractor_to_env
-from sb3_swarm.common.files import atomic_save, atomic_save_model
-from sb3_swarm.common.imitation import check_imitation_settings, imitate
-from sb3_swarm.common.metadata import make_metadata
-from sb3_swarm.envs.config import ConfigError, SwarmConfig, make_config, parse_preset
-from sb3_swarm.envs.vec_env import make_swarm_vec_env
-from sb3_swarm.errors import SwarmError
+from sb3_swarm.storage.files import atomic_save, atomic_save_model
+from sb3_swarm.storage.metadata import make_metadata
 from sb3_swarm.zoo.callbacks import (
     SwarmCheckpointCallback,
     SwarmEvalCallback,
@@ -90,53 +87,13 @@ def split_env_kwargs(env_kwargs: dict[str, Any] | None) -> tuple[dict[str, Any],
 
 
 def restore_replay_buffer(model: BaseAlgorithm, path: str | Path) -> None:
-    """Load a pickled replay buffer into ``model``, refusing one that does not fit.
-
-    (SB3's ``load_replay_buffer`` accepts only ``ReplayBuffer`` subclasses, which LIA_MADDPG's
-    joint buffer is not; this checks the type and the shape of what is stored instead.)
-    """
+    """Load a pickled replay buffer into ``model`` through its own ``load_replay_buffer`` (the
+    project's off-policy base checks that a joint buffer fits), as a :class:`CheckpointError`
+    if it does not; an episode left open by the checkpoint ends where it was saved."""
     try:
-        buffer = load_from_pkl(path)
-    except (pickle.UnpicklingError, EOFError, AttributeError, ValueError, TypeError) as error:
-        raise CheckpointError(f"cannot read the replay buffer {path}: {error}") from None
-    expected = model.replay_buffer
-    if expected is not None:
-        if type(buffer) is not type(expected):
-            raise CheckpointError(f"replay buffer {path} is a {type(buffer).__name__}; the model "
-                                  f"uses {type(expected).__name__}")
-        for name in ("n_envs", "obs_shape", "action_dim"):
-            if getattr(buffer, name, None) != getattr(expected, name, None):
-                raise CheckpointError(
-                    f"replay buffer {path} does not fit the env: {name} "
-                    f"{getattr(buffer, name, None)!r} != {getattr(expected, name, None)!r}")
-    buffer.device = model.device
-    model.replay_buffer = buffer
-    last_obs_path = Path(path).with_name(LAST_OBS)
-    if last_obs_path.is_file():
-        _cut_open_episode(buffer, np.load(last_obs_path))
-
-
-def _cut_open_episode(buffer: Any, last_obs: np.ndarray) -> None:
-    """End the newest entry of a joint replay buffer as a time-limit truncation.
-
-    The resumed run starts from a reset, so the episode in progress at the checkpoint is
-    cut there: without this, the newest entry's next observation would be taken from the
-    first entry of the next episode. (SB3's ``ReplayBuffer`` stores next observations
-    itself and needs nothing.)
-    """
-    needed = ("ended", "terminated", "terminal_observations", "n_copies", "n_robots", "pos", "full")
-    if not all(hasattr(buffer, name) for name in needed) or (buffer.pos == 0 and not buffer.full):
-        return
-    newest = (buffer.pos - 1) % buffer.buffer_size
-    try:
-        last_obs = last_obs.reshape(buffer.n_copies, buffer.n_robots, *buffer.obs_shape)
-    except ValueError:
-        raise CheckpointError(f"{LAST_OBS} does not fit the replay buffer") from None
-    for copy in range(buffer.n_copies):
-        if not buffer.ended[newest, copy]:
-            buffer.ended[newest, copy] = True
-            buffer.terminated[newest, copy] = False
-            buffer.terminal_observations[(newest, copy)] = last_obs[copy].copy()
+        model.load_replay_buffer(path)
+    except (ValueError, pickle.UnpicklingError, EOFError, AttributeError, TypeError, AssertionError) as error:
+        raise CheckpointError(f"cannot restore the replay buffer {path}: {error}") from None
 
 
 class SwarmExperimentManager(ExperimentManager):
@@ -149,8 +106,10 @@ class SwarmExperimentManager(ExperimentManager):
 
     def __init__(self, args: Any, algo: str, env_id: str, log_folder: str, *zoo_args: Any,
                  resume: Checkpoint | None = None, **zoo_kwargs: Any) -> None:
-        if algo not in ALGORITHMS:
-            raise TrainError(f"unknown algorithm {algo!r}; known: {', '.join(sorted(ALGORITHMS))}")
+        try:
+            get_algorithm(algo)
+        except UnknownAlgorithmError as error:
+            raise TrainError(str(error)) from None
         try:
             parse_preset(env_id)
         except ConfigError as error:
@@ -261,7 +220,7 @@ class SwarmExperimentManager(ExperimentManager):
                              "whole: use vec_env_wrapper")
 
     def _preprocess_hyperparams(self, hyperparams: dict[str, Any]):
-        # DAgger before RL (sb3_swarm.common.imitation.imitate), not a constructor argument
+        # DAgger before RL (sb3_swarm.imitation.dagger.imitate), not a constructor argument
         self.imitation = hyperparams.pop("imitation", None)
         if self.imitation is not None:
             try:

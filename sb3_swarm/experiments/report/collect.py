@@ -10,9 +10,9 @@ from pathlib import Path
 
 import numpy as np
 
-from sb3_swarm.common.files import replace_folder
-from sb3_swarm.common.runs import DONE, EVALUATIONS_FILE, HEURISTICS_DIR, UNFINISHED, portable_command
 from sb3_swarm.envs.config import parse_preset
+from sb3_swarm.storage.files import replace_folder
+from sb3_swarm.storage.runs import DONE, EVALUATIONS_FILE, HEURISTICS_DIR, UNFINISHED, portable_command
 
 
 @dataclass(frozen=True)

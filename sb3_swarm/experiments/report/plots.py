@@ -6,9 +6,9 @@ from pathlib import Path
 
 import numpy as np
 
-from sb3_swarm.common.files import atomic_save
 from sb3_swarm.experiments.report.collect import RunsDir
 from sb3_swarm.experiments.report.tables import BASELINES, Stat, Table, seeded_bootstrap
+from sb3_swarm.storage.files import atomic_save
 
 
 def _save(fig, path: Path) -> Path:

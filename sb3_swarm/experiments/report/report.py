@@ -10,10 +10,10 @@ from __future__ import annotations
 import warnings
 from pathlib import Path
 
-from sb3_swarm.common.files import atomic_write_text
 from sb3_swarm.experiments.report import plots
 from sb3_swarm.experiments.report.collect import RunsDir, copy_inputs, load_runs
 from sb3_swarm.experiments.report.tables import TABLES, Stat, Table
+from sb3_swarm.storage.files import atomic_write_text
 
 DATA_DIR = "sweep_data"  # the copied runs' results in a report's folder (``copy_data``)
 

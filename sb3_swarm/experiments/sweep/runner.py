@@ -40,13 +40,13 @@ from typing import Any
 
 import yaml
 
-from sb3_swarm.common.checkpoint import CHECKPOINTS, LATEST, CheckpointError, read_checkpoint
-from sb3_swarm.common.files import atomic_copy, atomic_write_text
-from sb3_swarm.common.runs import DONE, HEURISTICS_DIR, TRAINED, UNFINISHED, portable_command
 from sb3_swarm.envs.config import make_config
 from sb3_swarm.errors import SwarmError
 from sb3_swarm.evaluation import evaluate_methods, write_results
 from sb3_swarm.experiments.sweep.spec import RunSpec, SweepSpec
+from sb3_swarm.storage.checkpoint import CHECKPOINTS, LATEST, CheckpointError, read_checkpoint
+from sb3_swarm.storage.files import atomic_copy, atomic_write_text
+from sb3_swarm.storage.runs import DONE, HEURISTICS_DIR, TRAINED, UNFINISHED, portable_command
 
 #: Seconds a capped launcher gets to write its checkpoint after SIGTERM.
 TERM_GRACE_S = 120

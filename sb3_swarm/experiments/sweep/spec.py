@@ -166,7 +166,7 @@ def _seeds(path: Path, value: Any) -> tuple[int, ...]:
 
 
 def _algorithm(path: Path, name: Any, entry: Any, scales: tuple[str, ...]) -> AlgorithmSpec:
-    from sb3_swarm.algorithms import ALGORITHMS
+    from sb3_swarm.algorithms import ALGORITHMS, UnknownAlgorithmError
 
     where = f"algorithms.{name}"
     if not isinstance(name, str) or not name or "/" in name:
@@ -175,7 +175,7 @@ def _algorithm(path: Path, name: Any, entry: Any, scales: tuple[str, ...]) -> Al
     algo = entry.get("algo", name)
     if algo not in ALGORITHMS:
         raise _fail(path, f"{where}.algo" if "algo" in entry else where,
-                    f"unknown algorithm {algo!r}; known: {', '.join(sorted(ALGORITHMS))}")
+                    str(UnknownAlgorithmError.naming(algo)))
     for key in ("conf", "budget", "wall_clock_cap_s"):
         if key not in entry:
             raise _fail(path, f"{where}.{key}", "is required")

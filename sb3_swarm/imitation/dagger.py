@@ -237,8 +237,8 @@ def imitate(model, scales: Sequence[str] | None = None, teacher: str = "oracle",
     **settings
         :class:`DAggerConfig` fields (``rounds``, ``episodes``, ``epochs``, ...).
     """
-    from sb3_swarm.common.metadata import config_for_model
     from sb3_swarm.envs.config import make_config
+    from sb3_swarm.storage.metadata import config_for_model
 
     check_imitation_settings({"scales": scales, "teacher": teacher,
                               "validation_scales": list(validation_scales), **settings})

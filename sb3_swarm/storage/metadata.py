@@ -8,7 +8,7 @@ from pathlib import Path
 from typing import Any
 
 from sb3_swarm.envs.config import OBSERVATION_FIELDS, SwarmConfig
-from sb3_swarm.envs.layout import LAYOUT_TASK_FEATURES, observation_size
+from sb3_swarm.envs.layout import LAYOUT_TASK_FEATURES, layouts_of_size, observation_size
 from sb3_swarm.errors import SwarmError
 
 METADATA_KEY = "swarm_metadata"
@@ -99,16 +99,12 @@ def infer_metadata(observation_size_: int, action_space: Any, config: SwarmConfi
         action_type, max_tasks = "discrete", int(action_space.n)
     else:
         action_type, max_tasks = "continuous", int(action_space.shape[0])
-    per_neighbor = max_tasks + 6
-    fits = {layout: observation_size_ - 6 - (1 + len(features)) * max_tasks
-            for layout, features in LAYOUT_TASK_FEATURES.items()}
-    fits = {layout: rest for layout, rest in fits.items() if rest >= 0 and rest % per_neighbor == 0}
+    fits = layouts_of_size(observation_size_, max_tasks=max_tasks)
     if not fits:
         raise ModelMismatchError(
             f"model observations of size {observation_size_} fit no swarm layout "
             f"({', '.join(LAYOUT_TASK_FEATURES)}) with max_tasks={max_tasks}")
-    layout = max(fits)  # the newest layout the size fits
-    alpha = fits[layout] // per_neighbor
+    layout, alpha = fits[0].version, fits[0].alpha  # the newest layout the size fits
     meta = make_metadata(algo, config.replace(max_tasks=max(max_tasks, config.n_tasks),
                                               alpha=alpha, action_type=action_type,
                                               obs_layout=layout))

@@ -7,7 +7,6 @@ Layout inside a run folder::
       step-000012000-1a2b3c4d/
         model.zip
         replay_buffer.pkl         off-policy algorithms only
-        last_obs.npy              the observation after the newest joint-buffer entry
         vecnormalize.pkl          with ``normalize`` only
         checkpoint.json           algo, env, timesteps, hyperparameters, file checksums
 
@@ -27,10 +26,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
-from sb3_swarm.common.files import atomic_write_text, fsync_dir, move_into_place
 from sb3_swarm.errors import SwarmError
+from sb3_swarm.storage.files import atomic_write_text, fsync_dir, move_into_place
 
 CHECKPOINTS = "checkpoints"
 LATEST = "LATEST"
@@ -38,7 +35,6 @@ MANIFEST = "checkpoint.json"
 MODEL = "model.zip"
 REPLAY_BUFFER = "replay_buffer.pkl"
 VECNORMALIZE = "vecnormalize.pkl"
-LAST_OBS = "last_obs.npy"
 FORMAT = 1
 
 
@@ -91,11 +87,6 @@ def write_checkpoint(run_dir: str | Path, model: Any, manifest: dict[str, Any],
         model.save(tmp / MODEL)
         if getattr(model, "replay_buffer", None) is not None and hasattr(model, "save_replay_buffer"):
             model.save_replay_buffer(tmp / REPLAY_BUFFER)
-            last_obs = getattr(model, "_last_original_obs", None)
-            if last_obs is None:
-                last_obs = getattr(model, "_last_obs", None)
-            if isinstance(last_obs, np.ndarray) and hasattr(model.replay_buffer, "terminal_observations"):
-                np.save(tmp / LAST_OBS, last_obs)
         vec_normalize = model.get_vec_normalize_env() if hasattr(model, "get_vec_normalize_env") else None
         if vec_normalize is not None:
             vec_normalize.save(str(tmp / VECNORMALIZE))

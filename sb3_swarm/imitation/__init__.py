@@ -1,0 +1,12 @@
+"""Imitation of a heuristic teacher (DAgger), above the heuristics and the evaluation: the
+actor of an SB3 model learns the teacher's choices before (or instead of) reinforcement."""
+
+from sb3_swarm.imitation.dagger import (
+    ActorPolicy,
+    DAggerConfig,
+    check_imitation_settings,
+    dagger,
+    imitate,
+)
+
+__all__ = ["ActorPolicy", "DAggerConfig", "check_imitation_settings", "dagger", "imitate"]
