@@ -203,8 +203,8 @@ def short_training_model(cls, seed, fields):
 @pytest.mark.parametrize("cls", ALGOS)
 def test_short_training_beats_random_on_fixed_seeds(cls):
     """Behaviour over five seeds, not timing: N6-M2 in a 300 m field (so that every task is
-    reachable within 40 steps), 3,000 timesteps a seed at learning rate 1e-3 (at SB3's 5e-4
-    LINDA_QMIX's seeds stayed within 0.3 of its untrained models), NATU on 20 validation
+    reachable within 40 steps), 3,000 timesteps a seed at learning rate 1e-3 (at the default
+    5e-4 LINDA_QMIX's mean was only 0.28 above its untrained models'), NATU on 20 validation
     scenarios, where random gets -0.946 and greedy 0.290. Per seed 0-4 on an AMD EPYC:
     QMIX with AVX2 kernels (its own, and ATEN_CPU_CAPABILITY=avx2) 0.181, 0.063, 0.183, -0.277,
     0.202 (mean 0.070), with ATEN_CPU_CAPABILITY=default 0.181, 0.081, 0.183, -0.263, 0.202 (mean
