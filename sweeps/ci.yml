@@ -13,13 +13,13 @@ algorithms:
     conf: zoo_configs/lia_maddpg.yml
     conf_entry: N30-M5
     budget: 240
-    wall_clock_cap_s: 120
+    wall_clock_cap_s: 300
     hyperparams: {learning_starts: 60, batch_size: 4, buffer_size: 2000}
   maddpg:
     conf: zoo_configs/maddpg.yml
     conf_entry: N30-M5
     budget: 240
-    wall_clock_cap_s: 120
+    wall_clock_cap_s: 300
     hyperparams: {learning_starts: 60, batch_size: 4, buffer_size: 2000}
 scalability:
   - {train_scale: N6-M2, run_scales: [N9-M2]}
