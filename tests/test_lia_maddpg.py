@@ -226,7 +226,7 @@ def test_the_papers_configuration_trains_from_the_launcher(tmp_path):
     model = result.model
     assert model._n_updates > 0 and model.swarm_metadata["reward_mode"] == "paper"
     assert not model.critic.task_features and not model.critic.use_competition
-    assert model.critic.critic_input == "lia" and model.critic.critic_obs == "full"
+    assert model.critic.critic_input == "lia"
     assert model.actor.arch == "mlp" and isinstance(model.critic.q_net.norms[0], th.nn.BatchNorm1d)
     assert (model.actor_update, model.n_steps, model.batch_size) == ("gumbel", 1, 8)
     assert model.prioritized_replay and model.gamma == 0.95 and model.tau == 0.01
@@ -352,7 +352,7 @@ def short_training_utility(seed: int, config) -> tuple[float, float]:
                              phi3=0.0)
     model = LIA_MADDPG("MlpPolicy", env, learning_starts=160, batch_size=16, seed=seed, gamma=1.0,
                        n_steps=25, actor_update="expected", gumbel_temperature=0.3,
-                       policy_kwargs={"hidden": 64, "critic_obs": "compact"})
+                       policy_kwargs={"hidden": 64})
     model.learn(30_000)
     _, summary = evaluate_methods([("lia", ModelPolicy(model, model.swarm_metadata))], config,
                                   n_scenarios=30, first_seed=90000)
@@ -365,12 +365,12 @@ def test_short_training_beats_greedy_where_capacity_binds():
     timesteps a seed (about 25 CPU-seconds each). On these 30 validation scenarios greedy's mean
     utility is 0.415, greedy_utility's 0.53, local_auction's 0.82; always task 0 gets -1.50, the
     nearest task -0.01. A seed either learns to split or stays near greedy's level, and which
-    seeds do changes with the CPU's kernels. Measured per seed 0-4 on an AMD EPYC: AVX2 kernels
-    (its own) 0.409, 0.582, 0.415, 0.643, 0.723 (mean 0.554); ATEN_CPU_CAPABILITY=default
-    0.549, 0.413, 0.467, 0.567, 0.527 (mean 0.505). So: the mean over the five
-    beats greedy, the best seed beats it by 0.1 and every seed beats the trivial policies by
-    0.3 (the smallest figures above: a mean 0.09 over greedy, a best seed 0.15 over it, a worst
-    seed 0.11 over 0.3)."""
+    seeds do changes with the CPU's kernels. Measured per seed 0-4 on an AMD EPYC (the critic on
+    whole observations): AVX2 kernels (its own) 0.490, 0.692, 0.619, 0.550, 0.610 (mean 0.592);
+    ATEN_CPU_CAPABILITY=default 0.462, 0.586, 0.414, 0.581, 0.610 (mean 0.531). So: the mean
+    over the five beats greedy, the best seed beats it by 0.1 and every seed beats the trivial
+    policies by 0.3 (the smallest figures above: a mean 0.12 over greedy, a best seed 0.20 over
+    it, a worst seed 0.11 over 0.3)."""
     config = make_config(n_robots=8, n_tasks=2, max_cycles=80)
     results = [short_training_utility(seed, config) for seed in range(5)]
     utilities, greedy = np.array([r[0] for r in results]), results[0][1]
@@ -425,9 +425,8 @@ def reference_q(critic, obs, stored, rows):
     from sb3_swarm.lia import aggregate, lia_weights, mean_weights, related_set
 
     t, (batch, n) = critic.view.max_tasks, stored.shape
-    features = critic.features(obs)
-    values = th.cat([features, F.one_hot(stored, t).float()], -1)
-    parts = [features, F.one_hot(rows, t).float()]
+    values = th.cat([obs, F.one_hot(stored, t).float()], -1)
+    parts = [obs, F.one_hot(rows, t).float()]
     if critic.task_features:
         tasks = critic.view.task_part(critic.view.per_task(obs))
         parts.append(tasks.gather(2, rows[..., None, None].expand(-1, -1, 1, tasks.shape[-1]))[:, :, 0])
@@ -442,7 +441,7 @@ def reference_q(critic, obs, stored, rows):
         embeddings = []
         for robot in range(n):  # robot i's own action replaced in the joint input
             joint = values.clone()
-            joint[:, robot, features.shape[-1]:] = F.one_hot(rows[:, robot], t).float()
+            joint[:, robot, obs.shape[-1]:] = F.one_hot(rows[:, robot], t).float()
             embeddings.append(critic.joint_embed(joint.reshape(batch, -1)))
         parts.append(th.stack(embeddings, 1))
     if critic.use_competition:

@@ -9,7 +9,7 @@
 # The paper's values (section 3: eq. 14-20, Algorithm 1; section 4.1):
 # - critic G(o_i, a_i, phi_i(o), phi_i(a)) over the related set (alpha = 10 nearest plus the
 #   robots on the same task, eq. 16 weights with beta = -1): critic_input lia, whole
-#   observations (critic_obs full), and neither of the project's extra critic inputs
+#   observations, and neither of the project's extra critic inputs
 #   (critic_task_features, critic_competition: false);
 # - the actor update through a straight-through Gumbel-softmax action (discrete MADDPG,
 #   actor_update gumbel, temperature 1), 1-step TD targets (eq. 19: n_steps 1);
@@ -53,7 +53,7 @@ N30-M5:
   exploration_sigma: 0.1
   exploration_epsilon: 0.0
   logit_regularization: 0.0
-  policy_kwargs: "dict(net_arch=[128, 128], normalization='batch', actor_arch='mlp', critic_obs='full')"
+  policy_kwargs: "dict(net_arch=[128, 128], normalization='batch', actor_arch='mlp')"
   env_kwargs:
     reward_mode: paper        # paper: eq. 7-9 (phi1 = 10, phi2 = 0.001, phi3 = 1)
 
@@ -82,6 +82,6 @@ N60-M10:
   exploration_sigma: 0.1
   exploration_epsilon: 0.0
   logit_regularization: 0.0
-  policy_kwargs: "dict(net_arch=[128, 128], normalization='batch', actor_arch='mlp', critic_obs='full')"
+  policy_kwargs: "dict(net_arch=[128, 128], normalization='batch', actor_arch='mlp')"
   env_kwargs:
     reward_mode: paper        # paper

@@ -60,9 +60,8 @@ class LIACritic(nn.Module):
     ``critic_input``: ``"lia"`` (eq. 14-16 over the related set), ``"global_mean"``
     (uniform mean of all other robots), ``"joint"`` (plain MADDPG: an embedding of every
     robot's observation and action, for a fixed ``n_robots``), ``"none"`` (independent).
-    ``critic_obs="full"`` feeds it (and aggregates) whole observations, as the paper;
-    ``"compact"`` only each robot's self block (position, speed, heading, free flag), which
-    learns faster. With both extra inputs off it is the paper's G(o_i, a_i, phi_i(o), phi_i(a)),
+    It reads (and aggregates) whole observations, as the paper. With both extra inputs off it
+    is the paper's G(o_i, a_i, phi_i(o), phi_i(a)),
     one network on ``[o_i, a_i, task features of a_i, phi_i(o), phi_i(a), competition]``,
     evaluated as :class:`CriticBatch` says.
 
@@ -77,7 +76,7 @@ class LIACritic(nn.Module):
 
     def __init__(self, view: ObservationView, obs_dim: int, hidden: int, n_hidden: int,
                  normalization: str, critic_input: str, lia_alpha: int, lia_beta: float,
-                 min_distance: float, n_robots: int | None, critic_obs: str = "full",
+                 min_distance: float, n_robots: int | None,
                  task_features: bool = True, competition: bool | None = None) -> None:
         super().__init__()
         if critic_input not in CRITIC_INPUTS:
@@ -91,11 +90,7 @@ class LIACritic(nn.Module):
         self.view, self.critic_input = view, critic_input
         self.lia_alpha, self.lia_beta, self.min_distance = lia_alpha, lia_beta, min_distance
         self.n_robots = n_robots
-        if critic_obs not in ("full", "compact"):
-            raise ValueError(f"critic_obs={critic_obs!r}: must be 'full' or 'compact'")
-        self.critic_obs = critic_obs
         self.task_features, self.use_competition = bool(task_features), competition
-        obs_dim = obs_dim if critic_obs == "full" else view.self_width
         t = view.max_tasks
         if critic_input in ("lia", "global_mean"):
             context_dim = obs_dim + t
@@ -111,10 +106,6 @@ class LIACritic(nn.Module):
         starts = [0, *itertools.accumulate(widths.values())]
         self.columns = {name: slice(a, b) for name, a, b in zip(widths, starts, starts[1:])}
         self.q_net = ResidualMLP(starts[-1], 1, hidden, n_hidden, normalization)
-
-    def features(self, obs: th.Tensor) -> th.Tensor:
-        """What the critic reads of a robot's observation (``critic_obs``)."""
-        return obs if self.critic_obs == "full" else self.view.self_block(obs)
 
     def _weight(self, name: str) -> th.Tensor:
         """(H, width) the input layer's columns of one input."""
@@ -134,7 +125,6 @@ class LIACritic(nn.Module):
         robots act on ``actions`` (B, N) (``geometry``: :meth:`geometry` of ``obs``, computed
         here if not given; ``per_task``: the view's per-task features of ``obs``, likewise)."""
         t, hidden = self.view.max_tasks, self.q_net.inp.out_features
-        features = self.features(obs)
         onehot = nn.functional.one_hot(actions, t).to(obs.dtype)
         task_features = None
         if self.task_features:
@@ -144,20 +134,20 @@ class LIACritic(nn.Module):
         if self.critic_input in ("lia", "global_mean"):
             # the observation's term and the aggregated values' observation part in one product
             context = self._weight("context")
-            width = features.shape[-1]
-            both = features @ th.cat([self._weight("obs"), context[:, :width]]).T
+            width = obs.shape[-1]
+            both = obs @ th.cat([self._weight("obs"), context[:, :width]]).T
             base, projected = both[..., :hidden], both[..., hidden:]
             projected = projected + nn.functional.embedding(actions, context[:, width:].T)
             if self.critic_input == "lia" and geometry is None:
                 geometry = self.geometry(obs)
         else:
-            base = features @ self._weight("obs").T
+            base = obs @ self._weight("obs").T
         base = base + self.q_net.inp.bias
         if self.critic_input == "joint":
             batch, n = actions.shape
             if n != self.n_robots:
                 raise ValueError(f"joint critic built for {self.n_robots} robots, got {n}")
-            joint = th.cat([features, onehot], dim=-1).reshape(batch, -1)
+            joint = th.cat([obs, onehot], dim=-1).reshape(batch, -1)
             base = base + (self.joint_embed(joint) @ self._weight("context").T)[:, None, :]
         ahead = self.competition(obs, actions) if self.use_competition else None
         return CriticBatch(actions, onehot, base, task_features, projected, geometry, ahead)
@@ -282,8 +272,6 @@ class LIAPolicy(TargetActorCriticPolicy):
         the task) or ``"mlp"`` (the paper's flat actor); see ``SwarmActor``.
     critic_input, lia_alpha, lia_beta, min_distance
         Critic context and the LIA parameters (eq. 16).
-    critic_obs
-        ``"full"`` (the paper: whole observations) or ``"compact"`` (self blocks only).
     critic_task_features, critic_competition
         The critic's extra inputs (:class:`LIACritic` ``task_features`` and ``competition``);
         both off: the paper's critic.
@@ -296,7 +284,7 @@ class LIAPolicy(TargetActorCriticPolicy):
                  actor_learning_rate: float = 2e-3, hidden: int | None = None,
                  n_hidden: int | None = None,
                  actor_hidden: int | None = None, normalization: str = "layer", actor_arch: str = "per_task",
-                 critic_input: str = "lia", critic_obs: str = "full", lia_alpha: int = 10,
+                 critic_input: str = "lia", lia_alpha: int = 10,
                  lia_beta: float = -1.0, min_distance: float = 1e-3, n_robots: int | None = None,
                  optimizer_class: type[th.optim.Optimizer] = th.optim.Adam,
                  optimizer_kwargs: dict[str, Any] | None = None,
@@ -309,7 +297,7 @@ class LIAPolicy(TargetActorCriticPolicy):
                          min_distance, optimizer_class, optimizer_kwargs, squash_output=True,
                          bind_distance=bind_distance, actor_n_hidden=actor_n_hidden,
                          net_arch=net_arch)
-        self.actor_arch, self.critic_input, self.critic_obs = actor_arch, critic_input, critic_obs
+        self.actor_arch, self.critic_input = actor_arch, critic_input
         self.critic_task_features, self.critic_competition = critic_task_features, critic_competition
         self.n_robots = n_robots if critic_input == "joint" else None
         self._build(lr_schedule)
@@ -322,13 +310,13 @@ class LIAPolicy(TargetActorCriticPolicy):
     def _make_critic(self, obs_dim: int) -> LIACritic:
         return LIACritic(self.view, obs_dim, self.hidden, self.n_hidden, self.normalization,
                          self.critic_input, self.lia_alpha, self.lia_beta, self.min_distance,
-                         self.n_robots, self.critic_obs, self.critic_task_features,
+                         self.n_robots, self.critic_task_features,
                          self.critic_competition)
 
     def _get_constructor_parameters(self) -> dict[str, Any]:
         data = super()._get_constructor_parameters()
         data.update(actor_arch=self.actor_arch, critic_input=self.critic_input,
-                    critic_obs=self.critic_obs, n_robots=self.n_robots,
+                    n_robots=self.n_robots,
                     critic_task_features=self.critic_task_features,
                     critic_competition=self.critic_competition)
         return data
