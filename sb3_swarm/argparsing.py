@@ -40,7 +40,7 @@ class OneLineParser(argparse.ArgumentParser):
 def parse_key_values(items: Sequence[str] | None, option: str) -> dict[str, Any]:
     """The one reader of ``key:value`` options (``--env-kwargs``, ``-params``): each value is
     read as yaml, never evaluated (``max_cycles:30``, ``reward_mode:utility``, ``lr:1e-3``,
-    ``net_arch:[64,64]``); a string that reads as a number is one. ``ValueError`` names the
+    ``net_arch:[64,64]``, ``callback:None``); a string that reads as a number is one. ``ValueError`` names the
     option and the item that is not ``key:value``."""
     result = {}
     for item in items or []:
@@ -51,7 +51,9 @@ def parse_key_values(items: Sequence[str] | None, option: str) -> dict[str, Any]
             value = yaml.safe_load(text)
         except yaml.YAMLError:
             value = text
-        if isinstance(value, str):  # yaml reads 1e-3 as a string
+        if value == "None":  # Python's spelling, as rl_zoo3's users write it (yaml: null)
+            value = None
+        elif isinstance(value, str):  # yaml reads 1e-3 as a string
             try:
                 value = float(value)
             except ValueError:

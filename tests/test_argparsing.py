@@ -8,10 +8,10 @@ from sb3_swarm.train import build_parser
 
 def test_values_are_yaml_never_evaluated():
     values = parse_key_values(["max_cycles:30", "learning_rate:1e-3", "reward_mode:utility",
-                               "net_arch:[64, 64]", "flag:true",
+                               "net_arch:[64, 64]", "flag:true", "callback:None",
                                "policy_kwargs:__import__('os').getcwd()"], "-params")
     assert values == {"max_cycles": 30, "learning_rate": 1e-3, "reward_mode": "utility",
-                      "net_arch": [64, 64], "flag": True,
+                      "net_arch": [64, 64], "flag": True, "callback": None,
                       "policy_kwargs": "__import__('os').getcwd()"}
 
 
