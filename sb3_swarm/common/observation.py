@@ -191,7 +191,9 @@ class ObservationView:
         ValueError
             When a valid slot has no row within ``tolerance``: ``obs`` is not whole swarms.
         """
-        lead, (rows, alpha) = obs.shape[:-2], obs.shape[-2:-1] + (self.alpha,)
+        lead, rows, alpha = obs.shape[:-2], obs.shape[-2], self.alpha
+        if alpha == 0 or rows == 0:
+            return th.full((*lead, rows, alpha), -1, dtype=th.long, device=obs.device)
         flat = obs.reshape(-1, rows, obs.shape[-1])
         neigh = self.neighbors(flat)
         valid = self.neighbor_feature(neigh, "valid") > 0.5  # (B, R, alpha)
@@ -202,21 +204,23 @@ class ObservationView:
         has_target = self.targets(flat).amax(-1) > 0.5
         code = th.where(has_target, self.own_target(flat), self.max_tasks)
         slot_code = self.neighbor_feature(neigh, "previous_target").argmax(-1).flatten(1)
-        self_row = th.arange(rows, device=obs.device).repeat_interleave(alpha)
-        keep = min(alpha, rows)
-        cost, index = [], []
-        chunk = max(1, (1 << 22) // max(rows * len(flat), 1))  # about 4M pairs at once
-        for start in range(0, rows * alpha, chunk):
-            part = slice(start, start + chunk)
-            gap = (query[:, part, None, :] - position[:, None, :, :]).abs().amax(-1)
-            pair = gap / tolerance + 2.0 * (slot_code[:, part, None] != code[:, None, :])
-            pair = pair.masked_fill((gap > tolerance) | (self_row[part, None] == th.arange(
-                rows, device=obs.device)), float("inf"))
-            values, found = pair.topk(keep, -1, largest=False)
-            cost.append(values)
-            index.append(found)
-        cost = th.cat(cost, 1).unflatten(1, (rows, alpha))  # (B, R, alpha, keep), best first
-        index = th.cat(index, 1).unflatten(1, (rows, alpha))
+        # candidates: the rows whose x lies within tolerance of the query's, by a sorted search
+        xs, order = position[..., 0].sort(-1)
+        low = th.searchsorted(xs, query[..., 0].contiguous() - tolerance)
+        high = th.searchsorted(xs, query[..., 0].contiguous() + tolerance, right=True)
+        width = max(int((high - low).max()), 1)
+        window = low[..., None] + th.arange(width, device=obs.device)  # (B, Q, width)
+        inside = window < high[..., None]
+        candidate = order.gather(-1, window.clamp_max(rows - 1).flatten(1)).unflatten(1, window.shape[1:])
+        batch = th.arange(len(flat), device=obs.device)[:, None, None]
+        gap = (query[..., None, :] - position[batch, candidate]).abs().amax(-1)
+        self_row = th.arange(rows, device=obs.device).repeat_interleave(alpha)[:, None]
+        pair = gap / tolerance + 2.0 * (slot_code[..., None] != code[batch, candidate])
+        pair = pair.masked_fill(~inside | (gap > tolerance) | (candidate == self_row), float("inf"))
+        keep = min(alpha, width)
+        cost, found = pair.topk(keep, -1, largest=False)  # best first
+        cost = cost.unflatten(1, (rows, alpha))  # (B, R, alpha, keep)
+        index = candidate.gather(-1, found).unflatten(1, (rows, alpha))
         missing = valid & ~th.isfinite(cost[..., 0])
         if missing.any():
             b, i, k = (int(v) for v in missing.nonzero()[0])

@@ -5,9 +5,10 @@ from __future__ import annotations
 import torch as th
 from torch import nn
 
+from sb3_swarm.common.messages import MessagePassing
 from sb3_swarm.common.observation import NEIGHBOR_TASK_FEATURES, ObservationView
 
-ACTOR_ARCHS = ("per_task", "set", "mlp")
+ACTOR_ARCHS = ("per_task", "set", "mlp", "comm")
 #: Logit of a padded task slot where a finite value is needed (categorical distributions).
 MASKED_LOGIT = -1e8
 
@@ -59,31 +60,55 @@ class SwarmActor(nn.Module):
     (the same weights for every slot, so it transfers across ``M``); ``arch="set"`` adds to
     them a :class:`NeighborSetEncoder` summary of the neighbours relative to the task (so it
     can count who is closer and heading there against the task's room); ``arch="mlp"`` is
-    the paper's flat network on the whole observation.
+    the paper's flat network on the whole observation; ``arch="comm"`` scores every task on
+    what ``set`` reads and the robot's state after ``comm_rounds`` rounds of learned messages
+    of ``message_width`` floats with its observed neighbours (:class:`MessagePassing`; its
+    state for that task with ``message_scope="task"``). A ``comm`` actor needs whole swarms
+    (``needs_whole_swarm``): the observations of every robot of each swarm copy, (R, obs_dim)
+    or (B, R, obs_dim); ``comm_rounds=0`` makes it a message-free ``set`` actor with an
+    encoder of the robot's own observation beside it.
     """
 
     def __init__(self, view: ObservationView, obs_dim: int, hidden: int, n_hidden: int,
-                 normalization: str, arch: str) -> None:
+                 normalization: str, arch: str, comm_rounds: int = 2,
+                 message_width: int = 32, message_scope: str = "robot") -> None:
         super().__init__()
         if arch not in ACTOR_ARCHS:
             raise ValueError(f"actor_arch={arch!r}: must be one of {ACTOR_ARCHS}")
         self.view, self.arch = view, arch
+        self.needs_whole_swarm = arch == "comm"
         in_dim, out_dim = (view.per_task_input, 1) if arch != "mlp" else (obs_dim, view.max_tasks)
-        if arch == "set":
+        if arch in ("set", "comm"):
             self.neighbors = NeighborSetEncoder(view)
             in_dim += 2 * self.neighbors.width
+        if arch == "comm":
+            # a per-task state runs max_tasks times per robot: half the width
+            width = hidden if message_scope == "robot" else hidden // 2
+            self.messages = MessagePassing(view, width, comm_rounds, message_width, message_scope)
+            in_dim += width
         self.net = ResidualMLP(in_dim, out_dim, hidden, n_hidden, normalization)
 
-    def logits(self, obs: th.Tensor, per_task: th.Tensor | None = None) -> th.Tensor:
+    def logits(self, obs: th.Tensor, per_task: th.Tensor | None = None,
+               where: th.Tensor | None = None) -> th.Tensor:
         """(..., max_tasks) logits, ``-inf`` on padded task slots; ``per_task``: the view's
-        :meth:`~ObservationView.per_task` of ``obs`` where the caller has it already."""
+        :meth:`~ObservationView.per_task` of ``obs`` where the caller has it already;
+        ``where`` (a bool mask of ``obs``' leading dimensions): only those robots' logits,
+        (F, max_tasks) (a ``comm`` actor still exchanges messages between all robots)."""
         if self.arch == "mlp":
-            raw = self.net(obs)
-        else:
-            per_task = self.view.per_task(obs) if per_task is None else per_task
-            if self.arch == "set":
-                per_task = th.cat([per_task, self.neighbors(obs)], -1)
-            raw = self.net(per_task)[..., 0]
+            obs = obs if where is None else obs[where]
+            return self.net(obs).masked_fill(~self.view.valid_tasks(obs), float("-inf"))
+        per_task = self.view.per_task(obs) if per_task is None else per_task
+        state = self.messages(obs, per_task) if self.arch == "comm" else None
+        if where is not None:
+            obs, per_task = obs[where], per_task[where]
+            state = None if state is None else state[where]
+        if self.arch == "comm":
+            if self.messages.scope == "robot":
+                state = state[..., None, :].expand(*per_task.shape[:-1], -1)
+            per_task = th.cat([per_task, self.neighbors(obs), state], -1)
+        elif self.arch == "set":
+            per_task = th.cat([per_task, self.neighbors(obs)], -1)
+        raw = self.net(per_task)[..., 0]
         return raw.masked_fill(~self.view.valid_tasks(obs), float("-inf"))
 
     def forward(self, obs: th.Tensor) -> th.Tensor:

@@ -5,7 +5,9 @@ states a student actor visits; the student learns the teacher's choice of every 
 from that robot's own observation only (cross-entropy over its valid task slots). Round 0
 is driven by the teacher, later rounds by the student (DAgger, Ross et al. 2011), and the
 data of every round are kept. The student is any module with ``logits(obs) -> (..., max_tasks)``
-(the actor of LIA_MADDPG, MAPPO, MAAC, ...), so every algorithm can start from it.
+(the actor of LIA_MADDPG, MAPPO, MAAC, ...), so every algorithm can start from it. An actor
+that exchanges messages with its neighbours (``needs_whole_swarm``, ``actor_arch="comm"``)
+learns from whole swarm steps: each robot's own observation and what its neighbours send it.
 """
 
 from __future__ import annotations
@@ -58,7 +60,8 @@ class DAggerConfig:
     epochs
         Passes over the aggregated data after each round.
     batch_size, learning_rate
-        Minibatch size (free-robot samples) and Adam learning rate.
+        Minibatch size (free-robot samples; for an actor that needs whole swarms, whole swarm
+        steps holding about that many free robots) and Adam learning rate.
     max_samples
         Cap on the aggregated data; the oldest samples are dropped first.
     """
@@ -79,22 +82,46 @@ class DAggerConfig:
             raise ValueError(f"DAggerConfig.learning_rate={self.learning_rate!r}: must be > 0")
 
 
+@dataclass
+class SwarmSteps:
+    """One episode as :func:`collect` keeps it: every world step's observations of all N robots,
+    the teacher's choices for them and which were free (only their choices are labels)."""
+
+    observations: np.ndarray  # (S, N, obs_dim) float32
+    labels: np.ndarray  # (S, N) int
+    free: np.ndarray  # (S, N) bool
+
+    @property
+    def samples(self) -> int:
+        """Free-robot samples (labels) it holds."""
+        return int(self.free.sum())
+
+    def free_rows(self) -> tuple[np.ndarray, np.ndarray]:
+        """(F, obs_dim), (F,) the free robots' observations and labels, step by step."""
+        return self.observations[self.free], self.labels[self.free]
+
+    def without_first(self, samples: int) -> SwarmSteps:
+        """The episode without its first steps, as few as drop at least ``samples`` samples."""
+        cut = int(np.searchsorted(self.free.sum(1).cumsum(), samples)) + 1
+        return SwarmSteps(self.observations[cut:], self.labels[cut:], self.free[cut:])
+
+
 def collect(actor: nn.Module, teacher, config: SwarmConfig, seed: int,
-            teacher_drives: bool) -> tuple[np.ndarray, np.ndarray]:
-    """One episode: the free robots' observations and the teacher's choices for them."""
+            teacher_drives: bool) -> SwarmSteps:
+    """One episode: every robot's observations and the teacher's choices, world step by step."""
     world = SwarmWorld(config)
     world.reset(seed)
     teacher.reset(seed)
     student = ActorPolicy(actor)
-    observations, labels = [], []
+    observations, labels, free = [], [], []
     while not world.done:
         obs = world.observe()
         target = teacher.act(world, None)
-        free = ~world.robot_bound
-        observations.append(obs[free].copy())
-        labels.append(target[free])
+        observations.append(obs.copy())
+        labels.append(np.array(target))
+        free.append(~world.robot_bound)
         world.step(target if teacher_drives else student.act(world, obs))
-    return np.concatenate(observations), np.concatenate(labels)
+    return SwarmSteps(np.stack(observations), np.stack(labels), np.stack(free))
 
 
 def fit(actor: nn.Module, observations: np.ndarray, labels: np.ndarray,
@@ -115,6 +142,58 @@ def fit(actor: nn.Module, observations: np.ndarray, labels: np.ndarray,
             losses.append(loss.item())
     actor.train(False)
     return float(np.mean(losses))
+
+
+def swarm_batches(episodes: Sequence[SwarmSteps], batch_size: int,
+                  rng: np.random.Generator) -> list[list[tuple[int, int]]]:
+    """One epoch's minibatches of (episode, step) pairs, in random order: each of steps of one
+    swarm size, as many as hold about ``batch_size`` free robots on average."""
+    groups: dict[int, list[tuple[int, int]]] = {}
+    for e, episode in enumerate(episodes):
+        groups.setdefault(episode.free.shape[1], []).extend((e, s) for s in range(len(episode.free)))
+    batches = []
+    for _, pairs in sorted(groups.items()):
+        samples = sum(int(episodes[e].free[s].sum()) for e, s in pairs)
+        per_batch = max(1, round(batch_size * len(pairs) / max(samples, 1)))
+        order = rng.permutation(len(pairs))
+        batches += [[pairs[i] for i in order[start:start + per_batch]]
+                    for start in range(0, len(order), per_batch)]
+    return [batches[i] for i in rng.permutation(len(batches))]
+
+
+def fit_swarms(actor: nn.Module, episodes: Sequence[SwarmSteps], settings: DAggerConfig,
+               optimizer: th.optim.Optimizer, rng: np.random.Generator) -> float:
+    """:func:`fit` for an actor that needs whole swarms: minibatches of whole swarm steps
+    (:func:`swarm_batches`), the actor run on every robot, cross-entropy over the free ones."""
+    losses = []
+    actor.train(True)
+    for _ in range(settings.epochs):
+        for batch in swarm_batches(episodes, settings.batch_size, rng):
+            free = th.as_tensor(np.stack([episodes[e].free[s] for e, s in batch]))
+            if not free.any():
+                continue
+            obs = th.as_tensor(np.stack([episodes[e].observations[s] for e, s in batch]))
+            labels = th.as_tensor(np.stack([episodes[e].labels[s] for e, s in batch]), dtype=th.long)
+            loss = nn.functional.cross_entropy(actor.logits(obs, where=free), labels[free])
+            optimizer.zero_grad()
+            loss.backward()
+            optimizer.step()
+            losses.append(loss.item())
+    actor.train(False)
+    return float(np.mean(losses))
+
+
+def keep_last(episodes: Sequence[SwarmSteps], max_samples: int) -> list[SwarmSteps]:
+    """The newest episodes holding at most ``max_samples`` samples (the oldest steps dropped)."""
+    kept, total = [], 0
+    for episode in reversed(episodes):
+        if total + episode.samples > max_samples:
+            if total < max_samples:
+                kept.append(episode.without_first(total + episode.samples - max_samples))
+            break
+        kept.append(episode)
+        total += episode.samples
+    return kept[::-1]
 
 
 def validate(actor: nn.Module, configs: Sequence[SwarmConfig], scenarios: int) -> dict[str, float]:
@@ -165,7 +244,9 @@ def dagger(actor: nn.Module, configs: Sequence[SwarmConfig], teacher: str = "ora
     teacher_policy = make_heuristic(teacher)
     optimizer = th.optim.Adam(actor.parameters(), lr=settings.learning_rate)
     rng = np.random.default_rng([seed, 7])
-    data_obs: list[np.ndarray] = []
+    whole_swarms = getattr(actor, "needs_whole_swarm", False)
+    episodes: list[SwarmSteps] = []  # an actor that needs whole swarms: whole steps
+    data_obs: list[np.ndarray] = []  # other actors: the free robots' rows only
     data_labels: list[np.ndarray] = []
     history = []
     seconds = 0.0
@@ -174,17 +255,27 @@ def dagger(actor: nn.Module, configs: Sequence[SwarmConfig], teacher: str = "ora
         for episode in range(settings.episodes):
             config = configs[episode % len(configs)]
             episode_seed = TRAINING_SEED_BASE + 1000 * seed + settings.episodes * round_index + episode
-            obs, labels = collect(actor, teacher_policy, config, episode_seed,
-                                  teacher_drives=round_index == 0)
-            data_obs.append(obs)
-            data_labels.append(labels)
-        all_obs, all_labels = np.concatenate(data_obs), np.concatenate(data_labels)
-        if len(all_labels) > settings.max_samples:
-            all_obs, all_labels = all_obs[-settings.max_samples:], all_labels[-settings.max_samples:]
-            data_obs, data_labels = [all_obs], [all_labels]
-        loss = fit(actor, all_obs, all_labels, settings, optimizer, rng)
+            steps = collect(actor, teacher_policy, config, episode_seed,
+                            teacher_drives=round_index == 0)
+            if whole_swarms:
+                episodes.append(steps)
+            else:
+                obs, labels = steps.free_rows()
+                data_obs.append(obs)
+                data_labels.append(labels)
+        if whole_swarms:
+            episodes = keep_last(episodes, settings.max_samples)
+            samples = sum(steps.samples for steps in episodes)
+            loss = fit_swarms(actor, episodes, settings, optimizer, rng)
+        else:
+            all_obs, all_labels = np.concatenate(data_obs), np.concatenate(data_labels)
+            if len(all_labels) > settings.max_samples:
+                all_obs, all_labels = all_obs[-settings.max_samples:], all_labels[-settings.max_samples:]
+                data_obs, data_labels = [all_obs], [all_labels]
+            samples = len(all_labels)
+            loss = fit(actor, all_obs, all_labels, settings, optimizer, rng)
         seconds += time.perf_counter() - start
-        row = {"round": round_index, "samples": int(len(all_labels)), "loss": loss,
+        row = {"round": round_index, "samples": int(samples), "loss": loss,
                "seconds": seconds, **validate(actor, validation, validation_scenarios)}
         history.append(row)
         if verbose:

@@ -201,11 +201,24 @@ class LIA_MADDPG(SwarmOffPolicyAlgorithm):
         elapsed = self.num_timesteps - self.teacher_start
         return self.teacher_kl * max(0.0, 1.0 - elapsed / self.teacher_kl_decay)
 
-    def _teacher_kl(self, obs: th.Tensor, per_task: th.Tensor, logits: th.Tensor) -> th.Tensor:
-        """Mean over the free robots (``obs``, ``per_task``: theirs) of KL(teacher || actor)
-        between softmax(logits / temperature) over the valid tasks."""
+    @staticmethod
+    def _free_logits(actor: SwarmActor, obs: th.Tensor, per_task: th.Tensor,
+                     free: th.Tensor) -> th.Tensor:
+        """(F, max_tasks) the logits of the ``free`` robots of (B, N) swarm steps; an actor that
+        needs whole swarms (learned messages) runs on every robot, then the free are taken."""
+        if getattr(actor, "needs_whole_swarm", False):
+            return actor.logits(obs, per_task, where=free)
+        return actor.logits(obs[free], per_task[free])
+
+    def _teacher_kl(self, obs: th.Tensor, per_task: th.Tensor, logits: th.Tensor,
+                    free: th.Tensor | None = None) -> th.Tensor:
+        """Mean over the free robots of KL(teacher || actor) between softmax(logits / temperature)
+        over the valid tasks (``logits``: the free robots'); ``obs``, ``per_task``: the free
+        robots', or with ``free`` (B, N) whole swarm steps and their free robots."""
         with th.no_grad():
-            teacher = th.log_softmax(self.teacher.logits(obs, per_task) / self.gumbel_temperature, -1)
+            teacher = self.teacher.logits(obs, per_task) if free is None else \
+                self._free_logits(self.teacher, obs, per_task, free)
+            teacher = th.log_softmax(teacher / self.gumbel_temperature, -1)
         mine = th.log_softmax(logits / self.gumbel_temperature, -1)
         valid = th.isfinite(logits)
         return th.where(valid, teacher.exp() * (teacher - mine), 0.0).sum(-1).mean()
@@ -261,8 +274,8 @@ class LIA_MADDPG(SwarmOffPolicyAlgorithm):
         next_obs = data.next_observations
         per_task = self.view.per_task(next_obs)
         free = self.view.free(next_obs)
-        # the effective actions, with the target actor run for the free robots only
-        choices = self.actor_target.logits(next_obs[free], per_task[free]).argmax(-1)
+        # the effective actions: the target actor's choices for the robots still free
+        choices = self._free_logits(self.actor_target, next_obs, per_task, free).argmax(-1)
         next_actions = self.view.own_target(next_obs).index_put(free.nonzero(as_tuple=True), choices)
         batch = self.critic_target.encode(next_obs, next_actions, per_task=per_task)
         # a robot that binds earns nothing more: its own episode ends there
@@ -276,8 +289,7 @@ class LIA_MADDPG(SwarmOffPolicyAlgorithm):
                     geometry, free: th.Tensor) -> float:
         """One actor update through the critic (``actor_update``) on the free robots (whose
         actions are their choices); returns the actor loss."""
-        free_obs, free_tasks = obs[free], per_task[free]
-        logits = self.actor.logits(free_obs, free_tasks)
+        logits = self._free_logits(self.actor, obs, per_task, free)
         with th.no_grad():  # the critic after its step, without gradients of its own
             batch = self.critic.encode(obs, actions, geometry, per_task)
         if self.actor_update == "expected":
@@ -288,7 +300,7 @@ class LIA_MADDPG(SwarmOffPolicyAlgorithm):
         actor_loss = -actor_objective.mean() + self.logit_regularization * finite_logits.pow(2).mean()
         kl_weight = self._teacher_weight()
         if kl_weight > 0:
-            actor_loss = actor_loss + kl_weight * self._teacher_kl(free_obs, free_tasks, logits)
+            actor_loss = actor_loss + kl_weight * self._teacher_kl(obs, per_task, logits, free)
         return self._optimizer_step(self.actor.optimizer, actor_loss, self.actor.parameters())
 
     def train(self, gradient_steps: int, batch_size: int = 64) -> None:

@@ -269,7 +269,12 @@ class LIAPolicy(TargetActorCriticPolicy):
         ``"layer"`` or ``"batch"``.
     actor_arch
         ``"per_task"``, ``"set"`` (per task, plus a set encoder of the neighbours relative to
-        the task) or ``"mlp"`` (the paper's flat actor); see ``SwarmActor``.
+        the task), ``"mlp"`` (the paper's flat actor) or ``"comm"`` (``"set"``, plus the
+        robot's state after rounds of learned messages with its observed neighbours; it
+        acts on whole swarms); see ``SwarmActor``.
+    comm_rounds, message_width, message_scope
+        Message rounds per decision step, floats per message and ``"robot"`` (one message
+        per robot) or ``"task"`` (one per task slot) of the ``"comm"`` actor.
     critic_input, lia_alpha, lia_beta, min_distance
         Critic context and the LIA parameters (eq. 16).
     critic_task_features, critic_competition
@@ -291,13 +296,17 @@ class LIAPolicy(TargetActorCriticPolicy):
                  critic_task_features: bool = True,
                  critic_competition: bool | None = None,
                  bind_distance: float = DEFAULT_BIND_DISTANCE, actor_n_hidden: int | None = None,
-                 net_arch: list[int] | dict[str, list[int]] | None = None) -> None:
+                 net_arch: list[int] | dict[str, list[int]] | None = None,
+                 comm_rounds: int = 2, message_width: int = 32,
+                 message_scope: str = "robot") -> None:
         super().__init__(observation_space, action_space, max_tasks, obs_alpha, actor_learning_rate,
                          hidden, n_hidden, actor_hidden, normalization, lia_alpha, lia_beta,
                          min_distance, optimizer_class, optimizer_kwargs, squash_output=True,
                          bind_distance=bind_distance, actor_n_hidden=actor_n_hidden,
                          net_arch=net_arch)
         self.actor_arch, self.critic_input = actor_arch, critic_input
+        self.comm_rounds, self.message_width = comm_rounds, message_width
+        self.message_scope = message_scope
         self.critic_task_features, self.critic_competition = critic_task_features, critic_competition
         self.n_robots = n_robots if critic_input == "joint" else None
         self._build(lr_schedule)
@@ -305,7 +314,8 @@ class LIAPolicy(TargetActorCriticPolicy):
     def _make_actor(self, obs_dim: int) -> SwarmActor:
         width = self.actor_hidden or (64 if self.actor_arch != "mlp" else self.hidden)
         return SwarmActor(self.view, obs_dim, width, self.actor_depth, self.normalization,
-                          self.actor_arch)
+                          self.actor_arch, self.comm_rounds, self.message_width,
+                          self.message_scope)
 
     def _make_critic(self, obs_dim: int) -> LIACritic:
         return LIACritic(self.view, obs_dim, self.hidden, self.n_hidden, self.normalization,
@@ -315,6 +325,9 @@ class LIAPolicy(TargetActorCriticPolicy):
 
     def _get_constructor_parameters(self) -> dict[str, Any]:
         data = super()._get_constructor_parameters()
+        if self.actor_arch == "comm":
+            data.update(comm_rounds=self.comm_rounds, message_width=self.message_width,
+                        message_scope=self.message_scope)
         data.update(actor_arch=self.actor_arch, critic_input=self.critic_input,
                     n_robots=self.n_robots,
                     critic_task_features=self.critic_task_features,

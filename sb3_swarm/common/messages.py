@@ -1,0 +1,184 @@
+"""Learned messages between neighbouring robots within one decision step (issue 22).
+
+A robot's state starts as an embedding of its own observation; then, for each of K rounds,
+every robot sends a vector to the robots that observe it, and each robot folds what its
+``alpha`` nearest sent into its state. Who a neighbour slot is comes from the observations
+themselves (:meth:`~sb3_swarm.common.observation.ObservationView.neighbor_rows`), so the
+policy needs every robot of each swarm copy in one batch, and nothing else.
+
+The state is one vector per robot (``scope="robot"``) or one per robot and task slot
+(``scope="task"``: a robot sends one message per task, and the receiver folds the messages
+about task j into its state for task j; task slots are the world's task indices, the same
+for every robot of a swarm).
+"""
+
+from __future__ import annotations
+
+import torch as th
+from torch import nn
+
+from sb3_swarm.common.observation import ObservationView
+
+#: Neighbour features read beside each received message: relative position and velocity.
+MOTION = ("rel_x", "rel_y", "rel_vx", "rel_vy")
+MESSAGE_SCOPES = ("robot", "task")
+
+
+def masked_mean_max(values: th.Tensor, valid: th.Tensor, dim: int) -> th.Tensor:
+    """Mean and max of ``values`` over dimension ``dim`` where ``valid`` (``values``'
+    leading dimensions up to ``dim``; zeros where none is valid), concatenated on the last
+    dimension; permutation-invariant over ``dim``."""
+    mask = valid.reshape(*valid.shape, *[1] * (values.dim() - valid.dim()))
+    mean = (values * mask.to(values.dtype)).sum(dim) / mask.sum(dim).clamp_min(1).to(values.dtype)
+    most = values.masked_fill(~mask, float("-inf")).amax(dim)
+    return th.cat([mean, th.where(th.isfinite(most), most, 0.0)], -1)
+
+
+def gather_rows(values: th.Tensor, rows: th.Tensor) -> th.Tensor:
+    """(B, R, alpha, ...) ``values[b, rows[b, i, k]]`` of (B, R, ...) values; row -1 reads
+    row 0 (mask it)."""
+    batch, n, alpha = rows.shape
+    rest = values.shape[2:]
+    index = rows.clamp_min(0).reshape(batch, n * alpha, *[1] * len(rest)).expand(-1, -1, *rest)
+    return values.gather(1, index).view(batch, n, alpha, *rest)
+
+
+class MessageRound(nn.Module):
+    """One round of robot messages: each robot j sends ``m_j = W h_j`` (``width`` floats);
+    robot i embeds each valid neighbour's message with that neighbour's relative position and
+    velocity (a 2-layer MLP of ``[m_j, motion_ij]``), pools the embeddings by mean and max over
+    its neighbours, and updates ``h_i <- h_i + MLP([h_i, pooled])``.
+
+    The embedding's first layer is linear in the message, so its message term is computed
+    once per sender and then gathered (the same numbers as per receiver, ``alpha`` times
+    cheaper).
+    """
+
+    def __init__(self, hidden: int, width: int) -> None:
+        super().__init__()
+        self.send = nn.Linear(hidden, width)
+        self.receive = nn.Linear(width, hidden)
+        self.motion = nn.Linear(len(MOTION), hidden, bias=False)
+        self.edge = nn.Sequential(nn.Linear(hidden, hidden), nn.ReLU())
+        self.update = nn.Sequential(nn.Linear(3 * hidden, hidden), nn.LayerNorm(hidden),
+                                    nn.ReLU(), nn.Linear(hidden, hidden))
+
+    def forward(self, h: th.Tensor, rows: th.Tensor, motion: th.Tensor, valid: th.Tensor,
+                valid_tasks: th.Tensor) -> th.Tensor:
+        """``h`` (B, R, hidden), ``rows`` / ``valid`` (B, R, alpha), ``motion`` (B, R, alpha, 4);
+        ``valid_tasks`` is not read."""
+        received = gather_rows(self.receive(self.send(h)), rows)
+        embedded = self.edge(th.relu(received + self.motion(motion)))
+        return h + self.update(th.cat([h, masked_mean_max(embedded, valid, dim=2)], -1))
+
+
+class TaskMessageRound(nn.Module):
+    """One round of per-task messages: each robot j sends, for every task slot t,
+    ``m_jt = W h_jt`` (``width`` floats); robot i embeds each valid neighbour's message about
+    t together with its own state for t, ``e_ijt = relu(A m_jt + B h_it)`` (so it can count the
+    neighbours that want t more than it does), pools them per task by sum / alpha and max,
+    and updates ``h_it <- h_it + MLP([h_it, pooled_it, mean and max of h_i over its valid
+    tasks])``. A sender's message about a task can say how much it wants it (it knows its own
+    distance and reward), so no relative position is read beside it.
+    """
+
+    def __init__(self, hidden: int, width: int) -> None:
+        super().__init__()
+        edge = hidden // 2
+        self.send = nn.Linear(hidden, width)
+        self.receive = nn.Linear(width, edge)
+        self.own = nn.Linear(hidden, edge, bias=False)
+        self.update = nn.Sequential(nn.Linear(3 * hidden + 2 * edge, hidden),
+                                    nn.LayerNorm(hidden), nn.ReLU(), nn.Linear(hidden, hidden))
+
+    def forward(self, h: th.Tensor, rows: th.Tensor, motion: th.Tensor, valid: th.Tensor,
+                valid_tasks: th.Tensor) -> th.Tensor:
+        """``h`` (B, R, T, hidden), ``rows`` / ``valid`` (B, R, alpha), ``valid_tasks``
+        (B, R, T); ``motion`` is not read."""
+        received = gather_rows(self.receive(self.send(h)), rows)  # (B, R, alpha, T, edge)
+        embedded = th.relu(received + self.own(h)[:, :, None])
+        mask = valid[..., None, None]
+        pooled = th.cat([(embedded * mask).sum(2) / rows.shape[-1],
+                         embedded.masked_fill(~mask, 0.0).amax(2)], -1)
+        summary = masked_mean_max(h, valid_tasks, dim=2)[..., None, :].expand(*h.shape[:-1], -1)
+        return h + self.update(th.cat([h, pooled, summary], -1))
+
+
+class MessagePassing(nn.Module):
+    """A robot's state after ``rounds`` rounds of learned messages with its observed neighbours.
+
+    ``h0`` is an MLP of the robot's own features: its self block and the mean and max over
+    its valid task slots of an embedding of :meth:`ObservationView.per_task` (``scope="task"``:
+    per task slot, that slot's embedding beside them); each round (:class:`MessageRound`,
+    :class:`TaskMessageRound`) then adds what its valid neighbour slots sent. Decentralized
+    execution: robot i's state depends only on its own observation and on the messages its
+    ``alpha`` nearest robots (the neighbours it observes) send it in that decision step;
+    nothing is pooled over the swarm.
+    With ``rounds=0`` it is an encoder of the robot's own observation alone.
+
+    Parameters
+    ----------
+    view
+        The observation layout.
+    hidden
+        Width of the state and of the embeddings.
+    rounds
+        Message rounds K per decision step (>= 0).
+    message_width
+        Floats in each message: a robot sends ``rounds * message_width`` floats per step
+        (``scope="task"``: ``rounds * n_tasks * message_width``).
+    scope
+        ``"robot"`` (one state and message per robot) or ``"task"`` (one per task slot).
+    """
+
+    def __init__(self, view: ObservationView, hidden: int = 64, rounds: int = 2,
+                 message_width: int = 32, scope: str = "robot") -> None:
+        super().__init__()
+        for name, value, least in (("comm_rounds", rounds, 0), ("message_width", message_width, 1)):
+            if isinstance(value, bool) or not isinstance(value, int) or value < least:
+                raise ValueError(f"{name}={value!r}: must be an integer >= {least}")
+        if scope not in MESSAGE_SCOPES:
+            raise ValueError(f"message_scope={scope!r}: must be one of {MESSAGE_SCOPES}")
+        self.view, self.hidden, self.message_width, self.scope = view, hidden, message_width, scope
+        self.task_embed = nn.Sequential(nn.Linear(view.per_task_input, hidden), nn.ReLU(),
+                                        nn.Linear(hidden, hidden), nn.ReLU())
+        inputs = view.self_width + 2 * hidden + (hidden if scope == "task" else 0)
+        self.initial = nn.Sequential(nn.Linear(inputs, hidden), nn.LayerNorm(hidden), nn.ReLU(),
+                                     nn.Linear(hidden, hidden))
+        round_class = MessageRound if scope == "robot" else TaskMessageRound
+        self.rounds = nn.ModuleList([round_class(hidden, message_width) for _ in range(rounds)])
+
+    def floats_sent(self, n_tasks: int) -> int:
+        """Floats each robot sends per decision step among ``n_tasks`` tasks."""
+        return len(self.rounds) * self.message_width * (n_tasks if self.scope == "task" else 1)
+
+    def initial_state(self, obs: th.Tensor, per_task: th.Tensor) -> th.Tensor:
+        """``h0``: (..., R, hidden), or (..., R, T, hidden) with ``scope="task"``."""
+        embedded = self.task_embed(per_task)
+        valid_tasks = self.view.valid_tasks(obs)
+        own = th.cat([self.view.self_block(obs), masked_mean_max(embedded, valid_tasks, dim=-2)], -1)
+        if self.scope == "task":
+            own = th.cat([own[..., None, :].expand(*embedded.shape[:-1], -1), embedded], -1)
+        return self.initial(own)
+
+    def forward(self, obs: th.Tensor, per_task: th.Tensor | None = None) -> th.Tensor:
+        """Every robot's state (:meth:`initial_state`'s shape) from (..., R, obs_dim)
+        observations of whole swarms (``per_task``: the view's per-task features of ``obs``)."""
+        if obs.dim() < 2:
+            raise ValueError(f"learned messages need the observations of whole swarms, "
+                             f"(..., robots, obs_dim); got shape {tuple(obs.shape)}")
+        view = self.view
+        per_task = view.per_task(obs) if per_task is None else per_task
+        h = self.initial_state(obs, per_task)
+        if not len(self.rounds):
+            return h
+        lead, n = obs.shape[:-2], obs.shape[-2]
+        rows = view.neighbor_rows(obs).reshape(-1, n, view.alpha)
+        neigh = view.neighbors(obs).reshape(*rows.shape, -1)
+        motion = th.stack([view.neighbor_feature(neigh, name) for name in MOTION], -1)
+        valid_tasks = view.valid_tasks(obs).reshape(-1, n, view.max_tasks)
+        shape = h.shape
+        h = h.reshape(-1, *shape[len(lead):])
+        for message_round in self.rounds:
+            h = message_round(h, rows, motion, rows >= 0, valid_tasks)
+        return h.reshape(shape)

@@ -1,0 +1,185 @@
+"""Learned messages between neighbours (issue 22): neighbour identities from the observations,
+the communicating actor, its SB3 policy and its DAgger training."""
+
+import numpy as np
+import pytest
+import torch as th
+
+from sb3_swarm import LIA_MADDPG, make_swarm_vec_env
+from sb3_swarm.common.observation import ObservationView
+from sb3_swarm.common.torch_layers import SwarmActor
+from sb3_swarm.envs import make_config, parallel_env
+from sb3_swarm.envs.layout import observation_size
+from sb3_swarm.envs.world import SwarmWorld
+from sb3_swarm.evaluation import evaluate_methods
+from sb3_swarm.heuristics import make_heuristic
+from sb3_swarm.imitation.dagger import ActorPolicy, DAggerConfig, dagger
+
+SCOPES = ["robot", "task"]
+
+
+def view_of(config):
+    return ObservationView(config.max_tasks, config.alpha, observation_size(config),
+                           bind_distance=config.d_bind / config.field_size)
+
+
+def comm_actor(config, rounds=2, scope="robot", seed=0):
+    th.manual_seed(seed)
+    return SwarmActor(view_of(config), observation_size(config), 32, 2, "layer", "comm",
+                      comm_rounds=rounds, message_width=8, message_scope=scope)
+
+
+def states(config, seed, steps=4):
+    """Observations of ``steps`` successive states of a greedy_utility episode, and the
+    world's own neighbour indices in each."""
+    world, policy = SwarmWorld(config), make_heuristic("greedy_utility")
+    world.reset(seed)
+    out = []
+    for _ in range(steps):
+        out.append((th.as_tensor(world.observe().copy()), world.neighbors()[0].copy()))
+        world.step(policy.act(world, None))
+    return out
+
+
+def test_neighbor_rows_recover_the_worlds_neighbours_in_one_swarm_and_in_copies():
+    config = make_config(n_robots=40, n_tasks=4)
+    view = view_of(config)
+    first, second = states(config, 0), states(config, 1)
+    for (obs, want), (other, other_want) in zip(first, second):
+        assert np.array_equal(view.neighbor_rows(obs).numpy(), want)
+        both = view.neighbor_rows(th.stack([obs, other])).numpy()  # (2, N, alpha)
+        assert np.array_equal(both[0], want) and np.array_equal(both[1], other_want)
+        # a VecEnv batch: two copies stacked copy-major in one (2N, obs_dim) batch
+        stacked = view.neighbor_rows(th.cat([obs, other])).numpy()
+        assert np.array_equal(stacked, np.concatenate([want, other_want + config.n_robots]))
+
+
+def test_neighbor_rows_refuse_a_batch_that_is_not_whole_swarms():
+    config = make_config(n_robots=20, n_tasks=3)
+    obs, _ = states(config, 0, steps=1)[0]
+    with pytest.raises(ValueError, match="not whole swarms.*pass every robot of each swarm copy"):
+        view_of(config).neighbor_rows(obs[1:])
+
+
+def test_neighbor_rows_tell_co_located_robots_apart_by_their_target():
+    config = make_config(n_robots=12, n_tasks=3)
+    world = SwarmWorld(config)
+    world.reset(0)
+    world.robot_pos[[1, 2]] = world.robot_pos[0]
+    world.robot_target[:] = 0
+    world.robot_target[2] = 1
+    world._neighbors_cache = None
+    rows = view_of(config).neighbor_rows(th.as_tensor(world.observe().copy())).numpy()
+    want = world.neighbors()[0]
+    # robots 0 and 1 are indistinguishable (same place, same target); 2 differs by its target
+    assert np.array_equal(np.sort(rows, 1), np.sort(want, 1))
+    assert np.array_equal(rows == 2, want == 2)
+
+
+@pytest.mark.parametrize("scope", SCOPES)
+def test_comm_actor_is_invariant_to_the_order_of_neighbour_slots(scope):
+    config = make_config(n_robots=24, n_tasks=4)
+    actor, view = comm_actor(config, scope=scope), view_of(config)
+    obs, _ = states(config, 3)[2]
+    width = view.layout.neighbor_width
+    start = view.neighbors_start
+    order = th.randperm(config.alpha, generator=th.Generator().manual_seed(0))
+    shuffled = obs.clone()
+    blocks = obs[:, start:start + config.alpha * width].reshape(-1, config.alpha, width)
+    shuffled[:, start:start + config.alpha * width] = blocks[:, order].reshape(len(obs), -1)
+    with th.no_grad():
+        assert th.allclose(actor.logits(obs), actor.logits(shuffled), atol=1e-5)
+
+
+@pytest.mark.parametrize("scope", SCOPES)
+def test_messages_carry_what_only_a_neighbour_observes(scope):
+    """Change robot j's private rewards (only j observes them): with K >= 1 the logits of a
+    robot that observes j change; with K = 0 only j's own logits do."""
+    config = make_config(n_robots=24, n_tasks=4)
+    view = view_of(config)
+    obs, neighbours = states(config, 5)[1]
+    j = int(neighbours[0, 0])
+    changed = obs.clone()
+    tasks = changed[j, view.tasks_start:view.neighbors_start].view(config.max_tasks, -1)
+    tasks[:, view.task_feature("reward")] = th.tensor([0.9, 0.1, 0.5, 0.3])
+    hears_j = th.as_tensor((neighbours == j).any(1))
+    for rounds in (0, 1, 2):
+        actor = comm_actor(config, rounds=rounds, scope=scope)
+        with th.no_grad():
+            moved = (actor.logits(obs) - actor.logits(changed)).abs().amax(-1) > 1e-6
+        assert moved[j]
+        if rounds == 0:
+            assert moved.sum() == 1
+        else:
+            assert moved[hears_j].all()
+            assert actor.messages.floats_sent(config.n_tasks) == rounds * 8 * (
+                config.n_tasks if scope == "task" else 1)
+
+
+def comm_model(n=12, m=3, n_swarms=1, scope="robot", **kwargs):
+    venv = make_swarm_vec_env(n_robots=n, n_tasks=m, n_swarms=n_swarms, seed=0, max_cycles=30)
+    policy_kwargs = dict(actor_arch="comm", comm_rounds=2, message_width=8, message_scope=scope)
+    return LIA_MADDPG("MlpPolicy", venv, learning_starts=60, batch_size=4, seed=0,
+                      policy_kwargs=policy_kwargs, **kwargs), venv
+
+
+@pytest.mark.parametrize("scope", SCOPES)
+def test_comm_model_predicts_on_vecenv_copies_trains_saves_and_loads(tmp_path, scope):
+    model, venv = comm_model(n_swarms=2, scope=scope, teacher_kl=1.0)
+    obs = venv.reset()
+    actions, _ = model.predict(obs, deterministic=True)
+    assert actions.shape == (24, 3)
+    # each copy's actions are those of that copy alone
+    alone, _ = model.predict(obs[12:], deterministic=True)
+    assert np.allclose(actions[12:], alone, atol=1e-6)
+    with pytest.raises(ValueError, match="not whole swarms"):
+        model.predict(obs[1:], deterministic=True)
+    model.learn(240)  # warm-up, then critic and actor updates with the teacher's KL
+    assert model._n_updates > 0 and model.teacher is not None
+    model.save(tmp_path / "comm.zip")
+    loaded = LIA_MADDPG.load(tmp_path / "comm.zip")
+    assert loaded.policy.actor.arch == "comm" and loaded.policy.message_scope == scope
+    obs = venv.reset()
+    assert np.array_equal(loaded.predict(obs, deterministic=True)[0],
+                          model.predict(obs, deterministic=True)[0])
+
+
+def test_comm_model_runs_in_evaluate_and_the_pettingzoo_env_at_another_scale(tmp_path):
+    model, _ = comm_model()
+    path = str(tmp_path / "comm.zip")
+    model.save(path)
+    _, summary = evaluate_methods([path, path + "+pi"], make_config(n_robots=30, n_tasks=3),
+                                  n_scenarios=1)
+    assert {row["method"] for row in summary} >= {path, path + "+pi"}
+    env = parallel_env(n_robots=20, n_tasks=3)
+    observations, _ = env.reset(seed=0)
+    stacked = np.stack([observations[agent] for agent in env.agents])
+    actions, _ = LIA_MADDPG.load(path).predict(stacked, deterministic=True)
+    assert actions.shape == (20, 3)
+    env.step(dict(zip(env.agents, actions)))
+
+
+def agreement(actor, config, seeds):
+    world, student, oracle = SwarmWorld(config), ActorPolicy(actor), make_heuristic("oracle")
+    same = total = 0
+    for seed in seeds:
+        world.reset(seed)
+        while not world.done:
+            obs = world.observe()
+            mine, theirs = student.act(world, obs), oracle.act(world, None)
+            free = ~world.robot_bound
+            same += int((mine == theirs)[free].sum())
+            total += int(free.sum())
+            world.step(mine)
+    return same / total
+
+
+def test_dagger_on_whole_swarm_steps_learns_the_oracles_choices():
+    config = make_config(n_robots=16, n_tasks=3, max_cycles=60)
+    actor = comm_actor(config, rounds=1)
+    before = agreement(actor, config, [90_000, 90_001])
+    history = dagger(actor, [config], "oracle", DAggerConfig(rounds=2, episodes=3, epochs=3,
+                                                             batch_size=256), seed=0)
+    assert history[1]["samples"] > history[0]["samples"]
+    after = agreement(actor, config, [90_000, 90_001])
+    assert after > before + 0.2 and after > 0.55, (before, after)
