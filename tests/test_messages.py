@@ -4,6 +4,7 @@ the communicating actor, its SB3 policy and its DAgger training."""
 import numpy as np
 import pytest
 import torch as th
+from test_imitation import agreement
 
 from sb3_swarm import LIA_MADDPG, make_swarm_vec_env
 from sb3_swarm.common.observation import ObservationView
@@ -13,7 +14,7 @@ from sb3_swarm.envs.layout import observation_size
 from sb3_swarm.envs.world import SwarmWorld
 from sb3_swarm.evaluation import evaluate_methods
 from sb3_swarm.heuristics import make_heuristic
-from sb3_swarm.imitation.dagger import ActorPolicy, DAggerConfig, dagger
+from sb3_swarm.imitation.dagger import DAggerConfig, dagger
 
 SCOPES = ["robot", "task"]
 
@@ -157,21 +158,6 @@ def test_comm_model_runs_in_evaluate_and_the_pettingzoo_env_at_another_scale(tmp
     actions, _ = LIA_MADDPG.load(path).predict(stacked, deterministic=True)
     assert actions.shape == (20, 3)
     env.step(dict(zip(env.agents, actions)))
-
-
-def agreement(actor, config, seeds):
-    world, student, oracle = SwarmWorld(config), ActorPolicy(actor), make_heuristic("oracle")
-    same = total = 0
-    for seed in seeds:
-        world.reset(seed)
-        while not world.done:
-            obs = world.observe()
-            mine, theirs = student.act(world, obs), oracle.act(world, None)
-            free = ~world.robot_bound
-            same += int((mine == theirs)[free].sum())
-            total += int(free.sum())
-            world.step(mine)
-    return same / total
 
 
 def test_dagger_on_whole_swarm_steps_learns_the_oracles_choices():

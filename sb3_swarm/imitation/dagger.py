@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import dataclasses
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -124,24 +124,34 @@ def collect(actor: nn.Module, teacher, config: SwarmConfig, seed: int,
     return SwarmSteps(np.stack(observations), np.stack(labels), np.stack(free))
 
 
-def fit(actor: nn.Module, observations: np.ndarray, labels: np.ndarray,
-        settings: DAggerConfig, optimizer: th.optim.Optimizer, rng: np.random.Generator) -> float:
-    """``settings.epochs`` passes of cross-entropy on (observation, teacher choice); mean loss."""
-    obs_t, labels_t = th.as_tensor(observations), th.as_tensor(labels, dtype=th.long)
+def descend(actor: nn.Module, epoch_losses: Callable[[], Iterable[th.Tensor]], epochs: int,
+            optimizer: th.optim.Optimizer) -> float:
+    """``epochs`` passes of one optimizer step per minibatch loss that ``epoch_losses()`` yields
+    (called once per pass, so it draws that pass's order); the mean loss."""
     losses = []
     actor.train(True)
-    for _ in range(settings.epochs):
-        order = rng.permutation(len(labels))
-        for start in range(0, len(order), settings.batch_size):
-            index = th.as_tensor(order[start:start + settings.batch_size])
-            logits = actor.logits(obs_t[index])
-            loss = nn.functional.cross_entropy(logits, labels_t[index])
+    for _ in range(epochs):
+        for loss in epoch_losses():
             optimizer.zero_grad()
             loss.backward()
             optimizer.step()
             losses.append(loss.item())
     actor.train(False)
     return float(np.mean(losses))
+
+
+def fit(actor: nn.Module, observations: np.ndarray, labels: np.ndarray,
+        settings: DAggerConfig, optimizer: th.optim.Optimizer, rng: np.random.Generator) -> float:
+    """``settings.epochs`` passes of cross-entropy on (observation, teacher choice); mean loss."""
+    obs_t, labels_t = th.as_tensor(observations), th.as_tensor(labels, dtype=th.long)
+
+    def epoch_losses() -> Iterator[th.Tensor]:
+        order = rng.permutation(len(labels))
+        for start in range(0, len(order), settings.batch_size):
+            index = th.as_tensor(order[start:start + settings.batch_size])
+            yield nn.functional.cross_entropy(actor.logits(obs_t[index]), labels_t[index])
+
+    return descend(actor, epoch_losses, settings.epochs, optimizer)
 
 
 def swarm_batches(episodes: Sequence[SwarmSteps], batch_size: int,
@@ -165,22 +175,17 @@ def fit_swarms(actor: nn.Module, episodes: Sequence[SwarmSteps], settings: DAgge
                optimizer: th.optim.Optimizer, rng: np.random.Generator) -> float:
     """:func:`fit` for an actor that needs whole swarms: minibatches of whole swarm steps
     (:func:`swarm_batches`), the actor run on every robot, cross-entropy over the free ones."""
-    losses = []
-    actor.train(True)
-    for _ in range(settings.epochs):
+
+    def epoch_losses() -> Iterator[th.Tensor]:
         for batch in swarm_batches(episodes, settings.batch_size, rng):
             free = th.as_tensor(np.stack([episodes[e].free[s] for e, s in batch]))
             if not free.any():
                 continue
             obs = th.as_tensor(np.stack([episodes[e].observations[s] for e, s in batch]))
             labels = th.as_tensor(np.stack([episodes[e].labels[s] for e, s in batch]), dtype=th.long)
-            loss = nn.functional.cross_entropy(actor.logits(obs, where=free), labels[free])
-            optimizer.zero_grad()
-            loss.backward()
-            optimizer.step()
-            losses.append(loss.item())
-    actor.train(False)
-    return float(np.mean(losses))
+            yield nn.functional.cross_entropy(actor.logits(obs, where=free), labels[free])
+
+    return descend(actor, epoch_losses, settings.epochs, optimizer)
 
 
 def keep_last(episodes: Sequence[SwarmSteps], max_samples: int) -> list[SwarmSteps]:
