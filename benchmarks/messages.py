@@ -33,10 +33,10 @@ import time
 import numpy as np
 import torch
 import yaml
+from ladder import states  # benchmarks/ladder.py: worlds part-way through greedy_utility episodes
 
 from sb3_swarm import make_swarm_vec_env
 from sb3_swarm.envs import make_config
-from sb3_swarm.envs.world import SwarmWorld
 from sb3_swarm.evaluation import evaluate_methods
 from sb3_swarm.heuristics import make_heuristic
 from sb3_swarm.imitation import imitate
@@ -110,19 +110,6 @@ def quality(models: dict[str, str], scales: list[str], scenarios: int, pi: bool)
     print(f"| cbaa (rounds={CBAA_ROUNDS}) | {floats} | " + " | ".join(cbaa_row) + " |")
 
 
-def states(n_robots: int, count: int = 5) -> list[SwarmWorld]:
-    """Worlds at steps 0, 10, 20, ... of greedy_utility episodes (M = 10)."""
-    greedy, worlds = make_heuristic("greedy_utility"), []
-    for k in range(count):
-        world = SwarmWorld(make_config(n_robots=n_robots, n_tasks=10))
-        world.reset(90_000 + k)
-        for _ in range(10 * k):
-            if not world.done:
-                world.step(greedy.act(world, None))
-        worlds.append(world)
-    return worlds
-
-
 def median_ms(act, items: list, repeats: int) -> float:
     """Median over ``repeats`` of the mean time of one ``act(item)`` over ``items``, in ms."""
     times = []
@@ -143,7 +130,7 @@ def speed(models: dict[str, str], sizes: list[int], repeats: int) -> None:
     print("| N (M = 10) | " + " | ".join(f"{label} ms/step" for label in loaded)
           + f" | cbaa rounds={CBAA_ROUNDS} ms/step |\n|---|" + "---|" * (len(loaded) + 1))
     for n in sizes:
-        worlds = states(n)
+        worlds = states(n, 10, 5)
         observations = [world.observe().copy() for world in worlds]
         cells = [median_ms(lambda obs, m=model: m.predict(obs, deterministic=True), observations,
                            repeats) for model in loaded.values()]
