@@ -95,7 +95,8 @@ def test_comm_actor_is_invariant_to_the_order_of_neighbour_slots(scope):
 @pytest.mark.parametrize("scope", SCOPES)
 def test_messages_carry_what_only_a_neighbour_observes(scope):
     """Change robot j's private rewards (only j observes them): with K >= 1 the logits of a
-    robot that observes j change; with K = 0 only j's own logits do."""
+    robot that observes j change; with K = 0 only j's own logits do, and with K = 1 only j's
+    and its observers' (decentralized: nothing reaches a robot but its neighbours' messages)."""
     config = make_config(n_robots=24, n_tasks=4)
     view = view_of(config)
     obs, neighbours = states(config, 5)[1]
@@ -115,6 +116,8 @@ def test_messages_carry_what_only_a_neighbour_observes(scope):
             assert moved[hears_j].all()
             assert actor.messages.floats_sent(config.n_tasks) == rounds * 8 * (
                 config.n_tasks if scope == "task" else 1)
+        if rounds == 1:
+            assert not moved[~hears_j & (th.arange(config.n_robots) != j)].any()
 
 
 def comm_model(n=12, m=3, n_swarms=1, scope="robot", **kwargs):
