@@ -24,6 +24,7 @@ from sb3_swarm.storage.checkpoint import (
     read_checkpoint,
     write_checkpoint,
 )
+from sb3_swarm.storage.files import atomic_save_model
 from sb3_swarm.storage.metadata import read_metadata
 from sb3_swarm.train import train
 from sb3_swarm.zoo import SwarmEvalCallback
@@ -192,6 +193,38 @@ def test_sigint_leaves_a_checkpoint(tmp_path):
     assert "Traceback" not in err and "Continue with: sb3-swarm train --resume" in err
     checkpoint = read_checkpoint(monitor.parent)
     assert checkpoint.manifest["num_timesteps"] > 0
+
+
+@pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM])
+def test_an_interrupt_inside_a_model_save_waits_for_the_whole_file(tmp_path, signum):
+    """Ctrl-C / SIGTERM while a zip is being written (what a wall-clock cap hit during the best
+    model's save in CI): the file is finished and in place, then the interrupt acts, as the
+    handler that training installs (KeyboardInterrupt) or Python's own (SIGINT)."""
+
+    class SlowSave:
+        num_timesteps = 7
+
+        def save(self, path):
+            with open(path, "wb") as handle:
+                handle.write(b"first half ")
+                signal.raise_signal(signum)
+                handle.write(b"second half")
+
+    def interrupt(number, frame):
+        raise KeyboardInterrupt
+
+    previous = signal.signal(signal.SIGTERM, interrupt)
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            atomic_save_model(SlowSave(), tmp_path / "best_model.zip")
+        with pytest.raises(KeyboardInterrupt):
+            manifest = {"algo": "lia_maddpg", "env": "N6-M2", "hyperparams": {}}
+            write_checkpoint(tmp_path / "run", SlowSave(), manifest)
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+    assert (tmp_path / "best_model.zip").read_bytes() == b"first half second half"
+    checkpoint = read_checkpoint(tmp_path / "run")
+    assert (checkpoint.path / MODEL).read_bytes() == b"first half second half"
 
 
 def test_corrupt_or_mismatched_checkpoints_give_one_line(interrupted_run, tmp_path, capsys):

@@ -27,7 +27,7 @@ from pathlib import Path
 from typing import Any
 
 from sb3_swarm.errors import SwarmError
-from sb3_swarm.storage.files import atomic_write_text, fsync_dir, move_into_place
+from sb3_swarm.storage.files import atomic_write_text, fsync_dir, move_into_place, uninterrupted
 
 CHECKPOINTS = "checkpoints"
 LATEST = "LATEST"
@@ -84,30 +84,31 @@ def write_checkpoint(run_dir: str | Path, model: Any, manifest: dict[str, Any],
     tmp = root / f".tmp-{name}"
     tmp.mkdir()
     try:
-        model.save(tmp / MODEL)
-        if getattr(model, "replay_buffer", None) is not None and hasattr(model, "save_replay_buffer"):
-            model.save_replay_buffer(tmp / REPLAY_BUFFER)
-        vec_normalize = model.get_vec_normalize_env() if hasattr(model, "get_vec_normalize_env") else None
-        if vec_normalize is not None:
-            vec_normalize.save(str(tmp / VECNORMALIZE))
-        files = {}
-        for file in sorted(tmp.iterdir()):
-            files[file.name] = {"sha256": _sha256(file), "bytes": file.stat().st_size}
-            with open(file, "rb") as handle:
-                os.fsync(handle.fileno())
-        full = {**manifest, "format": FORMAT, "num_timesteps": int(model.num_timesteps),
-                "files": files}
-        atomic_write_text(tmp / MANIFEST, json.dumps(full, indent=2, sort_keys=True, default=str))
-        fsync_dir(tmp)
-        final = root / name
-        move_into_place(tmp, final)
-        fsync_dir(root)
+        with uninterrupted():  # a checkpoint is written whole before Ctrl-C acts
+            model.save(tmp / MODEL)
+            if getattr(model, "replay_buffer", None) is not None and hasattr(model, "save_replay_buffer"):
+                model.save_replay_buffer(tmp / REPLAY_BUFFER)
+            vec_normalize = model.get_vec_normalize_env() if hasattr(model, "get_vec_normalize_env") else None
+            if vec_normalize is not None:
+                vec_normalize.save(str(tmp / VECNORMALIZE))
+            files = {}
+            for file in sorted(tmp.iterdir()):
+                files[file.name] = {"sha256": _sha256(file), "bytes": file.stat().st_size}
+                with open(file, "rb") as handle:
+                    os.fsync(handle.fileno())
+            full = {**manifest, "format": FORMAT, "num_timesteps": int(model.num_timesteps),
+                    "files": files}
+            atomic_write_text(tmp / MANIFEST, json.dumps(full, indent=2, sort_keys=True, default=str))
+            fsync_dir(tmp)
+            final = root / name
+            move_into_place(tmp, final)
+            fsync_dir(root)
+            atomic_write_text(root / LATEST, name + "\n")
+            fsync_dir(root)
+            _prune(root, keep=max(keep, 1), latest=name)
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
-    atomic_write_text(root / LATEST, name + "\n")
-    fsync_dir(root)
-    _prune(root, keep=max(keep, 1), latest=name)
     return final
 
 

@@ -1,18 +1,44 @@
 """Atomic file replacement: every result, model, checkpoint and video file goes through here.
 
 A file is written to a hidden sibling (same folder, so ``os.replace`` is atomic) and moved into
-place only once complete: a crash or Ctrl-C leaves the old file or none, never half of one.
+place only once complete: a crash leaves the old file or none, never half of one. Ctrl-C and
+SIGTERM wait until the file is in place (:func:`uninterrupted`): an interrupt inside
+``torch.save`` would otherwise surface as the zip writer's own error and lose the interrupt,
+and with it the checkpoint that training writes on Ctrl-C.
 """
 
 from __future__ import annotations
 
+import contextlib
 import os
 import shutil
+import signal
 import tempfile
+import threading
 import uuid
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
+
+
+@contextlib.contextmanager
+def uninterrupted() -> Iterator[None]:
+    """Hold Ctrl-C (SIGINT) and SIGTERM until the block is done, then deliver the first one
+    received to the handler in place before (off the main thread: nothing is held)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    received: list[int] = []
+    previous = {signum: signal.getsignal(signum) for signum in (signal.SIGINT, signal.SIGTERM)}
+    for signum in previous:
+        signal.signal(signum, lambda number, frame: received.append(number))
+    try:
+        yield
+    finally:
+        for signum, handler in previous.items():
+            signal.signal(signum, handler)
+        if received:
+            signal.raise_signal(received[0])
 
 
 def usual_mode(path: str | Path) -> None:
@@ -44,9 +70,10 @@ def atomic_save(save: Callable[[str], Any], path: str | Path) -> Path:
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     os.close(fd)
     try:
-        save(tmp)
-        usual_mode(tmp)
-        return move_into_place(tmp, path)
+        with uninterrupted():
+            save(tmp)
+            usual_mode(tmp)
+            return move_into_place(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
@@ -74,8 +101,9 @@ def atomic_save_model(model: Any, path: str | Path) -> Path:
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f".{path.stem}.{uuid.uuid4().hex[:8]}.tmp.zip")
     try:
-        model.save(tmp)
-        return move_into_place(tmp, path)
+        with uninterrupted():
+            model.save(tmp)
+            return move_into_place(tmp, path)
     except BaseException:
         tmp.unlink(missing_ok=True)
         raise
