@@ -198,8 +198,8 @@ def test_sigint_leaves_a_checkpoint(tmp_path):
 @pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM])
 def test_an_interrupt_inside_a_model_save_waits_for_the_whole_file(tmp_path, signum):
     """Ctrl-C / SIGTERM while a zip is being written (what a wall-clock cap hit during the best
-    model's save in CI): the file is finished and in place, then the interrupt acts, as the
-    handler that training installs (KeyboardInterrupt) or Python's own (SIGINT)."""
+    model's save in CI): the file is finished and in place, then the interrupt acts through the
+    handlers that training installs (KeyboardInterrupt for both; an xdist worker ignores SIGINT)."""
 
     class SlowSave:
         num_timesteps = 7
@@ -214,6 +214,7 @@ def test_an_interrupt_inside_a_model_save_waits_for_the_whole_file(tmp_path, sig
         raise KeyboardInterrupt
 
     previous = signal.signal(signal.SIGTERM, interrupt)
+    previous_int = signal.signal(signal.SIGINT, signal.default_int_handler)
     try:
         with pytest.raises(KeyboardInterrupt):
             atomic_save_model(SlowSave(), tmp_path / "best_model.zip")
@@ -222,6 +223,7 @@ def test_an_interrupt_inside_a_model_save_waits_for_the_whole_file(tmp_path, sig
             write_checkpoint(tmp_path / "run", SlowSave(), manifest)
     finally:
         signal.signal(signal.SIGTERM, previous)
+        signal.signal(signal.SIGINT, previous_int)
     assert (tmp_path / "best_model.zip").read_bytes() == b"first half second half"
     checkpoint = read_checkpoint(tmp_path / "run")
     assert (checkpoint.path / MODEL).read_bytes() == b"first half second half"
