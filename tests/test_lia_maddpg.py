@@ -495,10 +495,11 @@ def test_teacher_kl_keeps_the_actor_near_its_first_copy_and_is_saved(tmp_path):
     assert kept_drift < 0.5 * free_drift, (kept_drift, free_drift)
     data = kept.replay_buffer.sample(8)
     free = kept.view.free(data.observations)
-    obs, per_task = data.observations[free], kept.view.per_task(data.observations)[free]
+    obs, per_task = data.observations, kept.view.per_task(data.observations)
     with th.no_grad():
-        assert kept._teacher_kl(obs, per_task, kept.teacher.logits(obs, per_task)).abs() < 1e-6
-        assert kept._teacher_kl(obs, per_task, kept.actor.logits(obs, per_task)) > 0
+        teacher_logits = kept.teacher.logits(obs, per_task, where=free)
+        assert kept._teacher_kl(obs, per_task, teacher_logits, free).abs() < 1e-6
+        assert kept._teacher_kl(obs, per_task, kept.actor.logits(obs, per_task, where=free), free) > 0
     kept.save(tmp_path / "kept.zip")
     loaded = LIA_MADDPG.load(tmp_path / "kept.zip", env=small_env())
     assert loaded.teacher_start == kept.teacher_start

@@ -77,6 +77,20 @@ def test_neighbor_rows_tell_co_located_robots_apart_by_their_target():
     assert np.array_equal(rows == 2, want == 2)
 
 
+@pytest.mark.parametrize("arch", ["per_task", "set", "mlp", "comm"])
+def test_logits_of_some_robots_are_theirs_in_the_whole_swarm(arch):
+    """``logits(obs, where=free)`` (how training and DAgger ask for the free robots) gives the
+    rows of the whole swarm's logits: a comm actor still hears the robots left out."""
+    config = make_config(n_robots=24, n_tasks=4)
+    th.manual_seed(0)
+    actor = SwarmActor(view_of(config), observation_size(config), 32, 2, "layer", arch,
+                       comm_rounds=2, message_width=8)
+    obs = th.stack([states(config, 3)[k][0] for k in (1, 3)])  # two swarm steps
+    free = th.rand(obs.shape[:2], generator=th.Generator().manual_seed(1)) < 0.4
+    with th.no_grad():
+        assert th.allclose(actor.logits(obs, where=free), actor.logits(obs)[free], atol=1e-6)
+
+
 @pytest.mark.parametrize("scope", SCOPES)
 def test_comm_actor_is_invariant_to_the_order_of_neighbour_slots(scope):
     config = make_config(n_robots=24, n_tasks=4)

@@ -201,23 +201,12 @@ class LIA_MADDPG(SwarmOffPolicyAlgorithm):
         elapsed = self.num_timesteps - self.teacher_start
         return self.teacher_kl * max(0.0, 1.0 - elapsed / self.teacher_kl_decay)
 
-    @staticmethod
-    def _free_logits(actor: SwarmActor, obs: th.Tensor, per_task: th.Tensor,
-                     free: th.Tensor) -> th.Tensor:
-        """(F, max_tasks) the logits of the ``free`` robots of (B, N) swarm steps; an actor that
-        needs whole swarms (learned messages) runs on every robot, then the free are taken."""
-        if getattr(actor, "needs_whole_swarm", False):
-            return actor.logits(obs, per_task, where=free)
-        return actor.logits(obs[free], per_task[free])
-
     def _teacher_kl(self, obs: th.Tensor, per_task: th.Tensor, logits: th.Tensor,
-                    free: th.Tensor | None = None) -> th.Tensor:
-        """Mean over the free robots of KL(teacher || actor) between softmax(logits / temperature)
-        over the valid tasks (``logits``: the free robots'); ``obs``, ``per_task``: the free
-        robots', or with ``free`` (B, N) whole swarm steps and their free robots."""
+                    free: th.Tensor) -> th.Tensor:
+        """Mean over the ``free`` robots of (B, N) swarm steps of KL(teacher || actor) between
+        softmax(logits / temperature) over the valid tasks (``logits``: the free robots')."""
         with th.no_grad():
-            teacher = self.teacher.logits(obs, per_task) if free is None else \
-                self._free_logits(self.teacher, obs, per_task, free)
+            teacher = self.teacher.logits(obs, per_task, where=free)
             teacher = th.log_softmax(teacher / self.gumbel_temperature, -1)
         mine = th.log_softmax(logits / self.gumbel_temperature, -1)
         valid = th.isfinite(logits)
@@ -275,7 +264,7 @@ class LIA_MADDPG(SwarmOffPolicyAlgorithm):
         per_task = self.view.per_task(next_obs)
         free = self.view.free(next_obs)
         # the effective actions: the target actor's choices for the robots still free
-        choices = self._free_logits(self.actor_target, next_obs, per_task, free).argmax(-1)
+        choices = self.actor_target.logits(next_obs, per_task, where=free).argmax(-1)
         next_actions = self.view.own_target(next_obs).index_put(free.nonzero(as_tuple=True), choices)
         batch = self.critic_target.encode(next_obs, next_actions, per_task=per_task)
         # a robot that binds earns nothing more: its own episode ends there
@@ -289,7 +278,7 @@ class LIA_MADDPG(SwarmOffPolicyAlgorithm):
                     geometry, free: th.Tensor) -> float:
         """One actor update through the critic (``actor_update``) on the free robots (whose
         actions are their choices); returns the actor loss."""
-        logits = self._free_logits(self.actor, obs, per_task, free)
+        logits = self.actor.logits(obs, per_task, where=free)
         with th.no_grad():  # the critic after its step, without gradients of its own
             batch = self.critic.encode(obs, actions, geometry, per_task)
         if self.actor_update == "expected":

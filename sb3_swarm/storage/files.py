@@ -63,11 +63,12 @@ def move_into_place(tmp: str | Path, path: str | Path) -> Path:
     return Path(path)
 
 
-def atomic_save(save: Callable[[str], Any], path: str | Path) -> Path:
-    """Call ``save(tmp_path)`` and move the file it wrote to ``path`` atomically."""
+def atomic_save(save: Callable[[str], Any], path: str | Path, suffix: str = ".tmp") -> Path:
+    """Call ``save(tmp_path)`` and move the file it wrote to ``path`` atomically (``suffix``: the
+    temporary file's, for writers that choose their format by it)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=suffix)
     os.close(fd)
     try:
         with uninterrupted():
@@ -98,15 +99,7 @@ def atomic_save_model(model: Any, path: str | Path) -> Path:
     path = Path(path)
     if path.suffix != ".zip":
         path = path.with_name(path.name + ".zip")
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.stem}.{uuid.uuid4().hex[:8]}.tmp.zip")
-    try:
-        with uninterrupted():
-            model.save(tmp)
-            return move_into_place(tmp, path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
+    return atomic_save(model.save, path, suffix=".tmp.zip")  # SB3 adds .zip to other names
 
 
 def replace_folder(build: Callable[[Path], None], dest: str | Path) -> Path:
