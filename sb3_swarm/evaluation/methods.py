@@ -8,10 +8,19 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import torch as th
 
+from sb3_swarm.common.torch_layers import SwarmActor
 from sb3_swarm.envs.config import SwarmConfig
 from sb3_swarm.envs.world import SwarmWorld
-from sb3_swarm.heuristics import HEURISTICS, PolicyImprovement, is_heuristic, make_heuristic
+from sb3_swarm.heuristics import (
+    HEURISTICS,
+    PolicyImprovement,
+    cbaa_choices,
+    is_heuristic,
+    make_heuristic,
+)
+from sb3_swarm.heuristics.policies import keep_bound_targets
 from sb3_swarm.storage.metadata import (
     ModelMismatchError,
     check_compatible,
@@ -21,6 +30,16 @@ from sb3_swarm.storage.metadata import (
 )
 
 PI_SUFFIX = "+pi"
+BIDS_SUFFIX = "+cbaa"
+#: cbaa's rounds per step when a model bids in them (``ZIP+cbaa``): the ``cbaa`` rung's default.
+BID_ROUNDS = 10
+
+
+def split_method(name: str) -> tuple[str, str]:
+    """``(base, suffixes)`` of a method name: ``"m.zip+cbaa+pi"`` -> ``("m.zip", "+cbaa+pi")``."""
+    base = name[: -len(PI_SUFFIX)] if name.endswith(PI_SUFFIX) else name
+    base = base[: -len(BIDS_SUFFIX)] if base.endswith(BIDS_SUFFIX) else base
+    return base, name[len(base):]
 
 
 class ModelPolicy:
@@ -48,6 +67,47 @@ class ModelPolicy:
         actions, _ = self.model.predict(obs, deterministic=True)
         choices = world.choices_from_actions(actions)
         return np.where(world.robot_bound, world.robot_target, choices)
+
+
+class LearnedBidAuction:
+    """``ZIP+cbaa``: cbaa's bidding and consensus rounds with the model's bids.
+
+    Each free robot bids on every slot of task j its actor's log-probability of j (the
+    log-softmax of its logits; a model imitating the oracle bids how likely the oracle is to
+    send it there), the rounds settle which robot holds each slot, and a robot that wins
+    none takes the model's own choice. The messages are cbaa's (each of the ``alpha`` nearest
+    robots' winning bids and winners over all slots, per round); only the bids are learned.
+
+    Parameters
+    ----------
+    base
+        A model whose policy has a :class:`SwarmActor` ``actor`` (LIA_MADDPG, MADDPG,
+        LIA_MAPPO, MAPPO).
+    rounds
+        Bidding-and-consensus rounds per step.
+    """
+
+    needs_obs = True
+
+    def __init__(self, base: ModelPolicy, rounds: int = BID_ROUNDS) -> None:
+        actor = getattr(getattr(base.model, "policy", None), "actor", None)
+        if not isinstance(actor, SwarmActor):
+            raise ValueError(f"{BIDS_SUFFIX} needs a model with per-task logits (a SwarmActor: "
+                             f"lia_maddpg, maddpg, lia_mappo, mappo); {type(base.model).__name__} "
+                             "has none")
+        self.base, self.actor, self.rounds = base, actor, rounds
+        self.reward_mode = base.reward_mode
+
+    def reset(self, seed: int) -> None:
+        self.base.reset(seed)
+
+    def act(self, world: SwarmWorld, obs: np.ndarray | None) -> np.ndarray:
+        with th.no_grad():
+            observations = th.as_tensor(obs, dtype=th.float32, device=self.base.model.device)
+            logits = self.actor.logits(observations)[:, : world.n_tasks]
+            bids = th.log_softmax(logits, -1).cpu().numpy()
+        own = keep_bound_targets(world, bids.argmax(-1))
+        return cbaa_choices(world, bids, own, self.rounds)
 
 
 def saved_policy_module(path: str) -> str | None:
@@ -108,18 +168,22 @@ def load_model_policy(spec: str, config: SwarmConfig) -> tuple[ModelPolicy, Swar
 
 
 def resolve_method(name: str, config: SwarmConfig):
-    """``(policy, config)`` for a method name: a heuristic, a model path, with optional ``+pi``."""
+    """``(policy, config)`` for a method name: a heuristic or a model path, with an optional
+    ``+pi``; a model path also with ``+cbaa`` before it (:class:`LearnedBidAuction`)."""
     if not isinstance(name, str) or not name:
         raise ValueError(f"invalid method {name!r}")
-    base_name = name[: -len(PI_SUFFIX)] if name.endswith(PI_SUFFIX) else name
-    if is_heuristic(base_name):
+    base_name, suffixes = split_method(name)
+    if is_heuristic(base_name) and BIDS_SUFFIX not in suffixes:
         policy, run_config = make_heuristic(base_name), config
     elif base_name.endswith(".zip") or Path(base_name.rpartition(":")[2]).suffix == ".zip":
         policy, run_config = load_model_policy(base_name, config)
     else:
         raise ValueError(f"unknown method {name!r}: use one of {list(HEURISTICS)} (options as "
                          f"cbaa:rounds=3), a model "
-                         f"path (.zip, or algo:path.zip), optionally with '{PI_SUFFIX}'")
-    if name.endswith(PI_SUFFIX):
+                         f"path (.zip, or algo:path.zip), optionally with '{BIDS_SUFFIX}' (a "
+                         f"model only) and then '{PI_SUFFIX}'")
+    if BIDS_SUFFIX in suffixes:
+        policy = LearnedBidAuction(policy)
+    if suffixes.endswith(PI_SUFFIX):
         policy = PolicyImprovement(policy)
     return policy, run_config

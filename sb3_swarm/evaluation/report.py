@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
-from sb3_swarm.evaluation.methods import PI_SUFFIX
+from sb3_swarm.evaluation.methods import split_method
 from sb3_swarm.storage.files import atomic_write_text
 
 
@@ -31,6 +31,7 @@ in the table (ties split; the oracle is a reference, not a contestant: -). DR vs
 of scenarios in which it beats greedy (ties count half). bound: share of robots bound at the
 end. overfull: robots per scenario that bound to an already full task (unpaid). utility: U,
 the robots' task rewards minus their travel / L. +pi: with policy improvement (Alg. 2).
++cbaa: the model's log-probabilities as bids in cbaa's rounds (learned bids, cbaa's messages).
 """
 
 
@@ -45,9 +46,9 @@ def method_order(methods: Sequence[str]) -> list[str]:
 
     def key(item: tuple[int, str]) -> tuple:
         index, method = item
-        improved = method.endswith(PI_SUFFIX)
-        base = (method[: -len(PI_SUFFIX)] if improved else method).partition(":")[0]
-        return (0, LADDER.index(base), improved, index) if base in LADDER else (1, index)
+        base, suffixes = split_method(method)
+        base = base.partition(":")[0]
+        return (0, LADDER.index(base), suffixes, index) if base in LADDER else (1, index)
 
     return [method for _, method in sorted(enumerate(methods), key=key)]
 
@@ -55,11 +56,11 @@ def method_order(methods: Sequence[str]) -> list[str]:
 def short_names(methods: Sequence[str]) -> dict[str, str]:
     """A short row label per method: a model path becomes its file name without ``.zip``
     (with its folders where two models would read the same, and for the files ``sb3-swarm
-    train`` names after the run, ``ALGO/ENV_ID/best_model`` and ``ALGO/ENV_ID/ENV``), ``+pi``
-    kept."""
+    train`` names after the run, ``ALGO/ENV_ID/best_model`` and ``ALGO/ENV_ID/ENV``), ``+cbaa``
+    and ``+pi`` kept."""
     models = {}
     for method in methods:
-        base = method[: -len(PI_SUFFIX)] if method.endswith(PI_SUFFIX) else method
+        base, _ = split_method(method)
         path = base.rpartition(":")[2]
         if path.endswith(".zip"):
             models[method] = (Path(path).with_suffix("").parts, method[len(base):])
@@ -109,10 +110,8 @@ def markdown_table(summary: list[dict]) -> str:
     paths = {}
     for method in order:
         if labels[method] != method:
-            improved = method.endswith(PI_SUFFIX)
-            label, path = ((labels[method][: -len(PI_SUFFIX)], method[: -len(PI_SUFFIX)])
-                           if improved else (labels[method], method))
-            paths.setdefault(label, path)
+            path, suffixes = split_method(method)
+            paths.setdefault(labels[method][: len(labels[method]) - len(suffixes)], path)
     notes = "".join(f"- `{label}`: `{path}`\n" for label, path in paths.items())
     return head + "\n".join(lines) + "\n" + (f"\n{notes}" if notes else "")
 

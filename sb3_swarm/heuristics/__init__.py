@@ -1,6 +1,11 @@
 """Heuristic policies, the utility bound and policy improvement (Alg. 2)."""
 
-from sb3_swarm.heuristics.auction import CBAAPolicy, LocalAuctionPolicy, local_auction_choices
+from sb3_swarm.heuristics.auction import (
+    CBAAPolicy,
+    LocalAuctionPolicy,
+    cbaa_choices,
+    local_auction_choices,
+)
 from sb3_swarm.heuristics.bound import least_travel, utility_bound
 from sb3_swarm.heuristics.policies import (
     GreedyPolicy,
@@ -15,6 +20,7 @@ from sb3_swarm.heuristics.registry import HEURISTICS, LADDER, is_heuristic, make
 
 __all__ = [
     "CBAAPolicy", "GreedyPolicy", "HEURISTICS", "LADDER", "LocalAuctionPolicy", "OraclePolicy",
-    "PolicyImprovement", "RandomPolicy", "SwarmPolicy", "deviation_probability", "greedy_scores",
+    "PolicyImprovement", "RandomPolicy", "SwarmPolicy", "cbaa_choices", "deviation_probability",
+    "greedy_scores",
     "is_heuristic", "least_travel", "local_auction_choices", "make_heuristic", "utility_bound",
 ]

@@ -97,25 +97,35 @@ class CBAAPolicy:
         pass
 
     def act(self, world: SwarmWorld, obs: np.ndarray | None) -> np.ndarray:
-        fallback = local_auction_choices(world)
-        room = np.maximum(world.capacity - world.task_bound, 0)
-        slot_task = np.repeat(np.arange(world.n_tasks), room)
-        if slot_task.size == 0:
-            return fallback
-        won = auction_slots(world, slot_task, self.rounds)
-        free = ~world.robot_bound
-        choices = np.where(free & (won >= 0), slot_task[np.maximum(won, 0)], fallback)
-        return keep_bound_targets(world, choices)
+        return cbaa_choices(world, greedy_scores(world, 1.0), local_auction_choices(world),
+                            self.rounds)
 
 
-def auction_slots(world: SwarmWorld, slot_task: np.ndarray, rounds: int) -> np.ndarray:
-    """(N,) slot each robot believes it wins after ``rounds`` CBAA rounds, -1 for none.
+def cbaa_choices(world: SwarmWorld, bids: np.ndarray, fallback: np.ndarray,
+                 rounds: int) -> np.ndarray:
+    """(N,) choices after ``rounds`` CBAA rounds in which robot i bids ``bids[i, j]`` (N, M) on
+    any slot of task j; a free robot that wins no slot takes ``fallback`` (N,); bound robots
+    keep their target."""
+    room = np.maximum(world.capacity - world.task_bound, 0)
+    slot_task = np.repeat(np.arange(world.n_tasks), room)
+    if slot_task.size == 0:
+        return keep_bound_targets(world, fallback)
+    won = auction_slots(world, slot_task, rounds, bids)
+    free = ~world.robot_bound
+    choices = np.where(free & (won >= 0), slot_task[np.maximum(won, 0)], fallback)
+    return keep_bound_targets(world, choices)
+
+
+def auction_slots(world: SwarmWorld, slot_task: np.ndarray, rounds: int,
+                  bids: np.ndarray) -> np.ndarray:
+    """(N,) slot each robot believes it wins after ``rounds`` CBAA rounds, -1 for none;
+    ``bids`` (N, M): robot i's bid on any slot of task j.
 
     ``winning_bid[i, s]`` and ``winner[i, s]`` are what robot i believes of slot s.
     """
     n, s = world.n_robots, slot_task.size
     rows = np.arange(n)
-    utility = greedy_scores(world, 1.0).astype(np.float32)  # robot i's bid on any slot of task j
+    utility = np.asarray(bids, dtype=np.float32)
     starts = np.flatnonzero(np.r_[True, slot_task[1:] != slot_task[:-1]])
     tasks = slot_task[starts]
     own = utility[:, tasks]  # (N, tasks with room)
