@@ -123,12 +123,14 @@ Run methods on the same held-out scenarios (seeds from 100000) and compare them:
 won) and DR vs greedy. A method is a heuristic (random, greedy, greedy_utility,
 local_auction, cbaa, oracle: the ladder, weakest to strongest; options as cbaa:rounds=3), a
 model zip written by sb3-swarm train, or a plain SB3 zip as algo:path.zip; +pi adds policy
-improvement. greedy is always run: it is the baseline of DR vs greedy.
+improvement; a model's +cbaa runs cbaa's rounds with the model's log-probabilities as the bids
+(learned bids, cbaa's messages). greedy is always run: it is the baseline of DR vs greedy.
 
 examples:
   sb3-swarm evaluate --env N30-M5 --scenarios 20
   sb3-swarm evaluate --env N300-M10 --methods greedy local_auction oracle \\
       policies/lia_maddpg-N60-M10.zip+pi --out results/
+  sb3-swarm evaluate --env N60-M10 --methods cbaa policies/lia_maddpg-N60-M10.zip+cbaa
 """
 RENDER = """\
 Record one held-out episode of a method as a GIF or MP4: tasks are squares in their binding
@@ -183,7 +185,8 @@ def _add_render(sub) -> None:
     render.add_argument("--env", default="N30-M5", help=ENV_HELP)
     render.add_argument("--env-kwargs", nargs="*", metavar="KEY:VALUE", help=KWARGS_HELP)
     render.add_argument("--method", default="greedy",
-                        help="a heuristic, a model zip or algo:path.zip, optionally +pi")
+                        help="a heuristic, a model zip or algo:path.zip (a model optionally "
+                             "+cbaa), optionally +pi")
     render.add_argument("--seed", type=int, default=100_000, help="scenario seed")
     render.add_argument("--out", default="run.gif", help="file to write, .gif or .mp4")
     render.add_argument("--fps", type=float, default=10, help="frames (decision steps) per second")

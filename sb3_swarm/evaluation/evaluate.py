@@ -63,7 +63,8 @@ def evaluate_methods(methods: list, config: SwarmConfig, n_scenarios: int = 100,
     ----------
     methods
         Method names (a heuristic of :data:`~sb3_swarm.heuristics.LADDER`, with options as
-        ``cbaa:rounds=3``, a model zip, ``algo:path.zip``, each optionally ``+pi``) or
+        ``cbaa:rounds=3``, a model zip, ``algo:path.zip``, a model optionally ``+cbaa``, each
+        optionally ``+pi``) or
         ``(name, SwarmPolicy)`` pairs.
         ``greedy`` is always run as the baseline of ``dr_vs_greedy``.
     config
