@@ -10,11 +10,12 @@
 # it and nothing charges it. Validation and evaluation score NATU (the swarm's utility over
 # the bound) whatever the training reward. Measured (benchmarks/RESULTS.md "RL alone at N60-M10"):
 # at N60-M10, seed 0, validation NATU 0.641 at 240k timesteps against 0.525 with the utility
-# reward; the N60-M10 entry's 720k timesteps took 23 minutes of one core and its best model
-# (policies/seeds/lia_maddpg-scratch-N60-M10.zip) scores 0.643 / 0.704 held-out at N30-M5 /
-# N60-M10 (greedy_utility 0.600 / 0.661, local_auction 0.655 / 0.712). At N30-M5 and 90k
-# timesteps the two rewards are within seed noise (3 seeds). The budget (n_timesteps) is
-# what fitted the session, not a plateau (validation still rose at 660k).
+# reward. The N60-M10 entry's 1.68M timesteps (about 53 minutes of one core; session 8 ran
+# 720k, 23 minutes, and stopped still rising) plateau at validation 0.70-0.71 from 840k; the
+# best model, at 1.32M (policies/seeds/lia_maddpg-scratch-N60-M10.zip), scores 0.644 / 0.714
+# held-out at N30-M5 / N60-M10 (greedy_utility 0.600 / 0.661, local_auction 0.655 / 0.712).
+# The buffer stays 720k transitions (the oldest are overwritten after 720k). At N30-M5 and
+# 90k timesteps the two rewards are within seed noise (3 seeds).
 # Units as in SB3 (docs/design.md §4): n_timesteps, learning_starts, buffer_size count robot
 # transitions; batch_size counts sampled swarm steps.
 
@@ -43,7 +44,7 @@ N30-M5:
 
 N60-M10:
   policy: MlpPolicy
-  n_timesteps: 720000         # 12000 swarm steps x 60 robots
+  n_timesteps: 1680000        # 28000 swarm steps x 60 robots
   n_envs: 1
   learning_rate: 1.0e-3       # paper: critic Adam 1e-3
   actor_learning_rate: 2.0e-3 # paper: actor Adam 2e-3
