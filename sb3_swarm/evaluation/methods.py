@@ -20,7 +20,6 @@ from sb3_swarm.heuristics import (
     is_heuristic,
     make_heuristic,
 )
-from sb3_swarm.heuristics.policies import keep_bound_targets
 from sb3_swarm.storage.metadata import (
     ModelMismatchError,
     check_compatible,
@@ -106,8 +105,7 @@ class LearnedBidAuction:
             observations = th.as_tensor(obs, dtype=th.float32, device=self.base.model.device)
             logits = self.actor.logits(observations)[:, : world.n_tasks]
             bids = th.log_softmax(logits, -1).cpu().numpy()
-        own = keep_bound_targets(world, bids.argmax(-1))
-        return cbaa_choices(world, bids, own, self.rounds)
+        return cbaa_choices(world, bids, bids.argmax(-1), self.rounds)
 
 
 def saved_policy_module(path: str) -> str | None:

@@ -60,10 +60,10 @@ def short_names(methods: Sequence[str]) -> dict[str, str]:
     and ``+pi`` kept."""
     models = {}
     for method in methods:
-        base, _ = split_method(method)
+        base, suffixes = split_method(method)
         path = base.rpartition(":")[2]
         if path.endswith(".zip"):
-            models[method] = (Path(path).with_suffix("").parts, method[len(base):])
+            models[method] = (Path(path).with_suffix("").parts, suffixes)
     paths = {parts for parts, _ in models.values()}
     others = {method for method in methods if method not in models}
 
@@ -111,7 +111,7 @@ def markdown_table(summary: list[dict]) -> str:
     for method in order:
         if labels[method] != method:
             path, suffixes = split_method(method)
-            paths.setdefault(labels[method][: len(labels[method]) - len(suffixes)], path)
+            paths.setdefault(labels[method].removesuffix(suffixes), path)
     notes = "".join(f"- `{label}`: `{path}`\n" for label, path in paths.items())
     return head + "\n".join(lines) + "\n" + (f"\n{notes}" if notes else "")
 

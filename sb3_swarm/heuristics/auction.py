@@ -125,10 +125,10 @@ def auction_slots(world: SwarmWorld, slot_task: np.ndarray, rounds: int,
     """
     n, s = world.n_robots, slot_task.size
     rows = np.arange(n)
-    utility = np.asarray(bids, dtype=np.float32)
+    bids = np.asarray(bids, dtype=np.float32)
     starts = np.flatnonzero(np.r_[True, slot_task[1:] != slot_task[:-1]])
     tasks = slot_task[starts]
-    own = utility[:, tasks]  # (N, tasks with room)
+    own = bids[:, tasks]  # (N, tasks with room)
     free = ~world.robot_bound
     neighbors, _ = world.neighbors()
     # each robot hears its valid neighbours (a missing neighbour: itself again)
@@ -148,7 +148,7 @@ def auction_slots(world: SwarmWorld, slot_task: np.ndarray, rounds: int,
             on_task = slot_task[None, :] == task[:, None]
             slot = np.argmin(np.where(on_task, winning_bid[bidders], np.inf), axis=1)
             held[bidders] = slot
-            winning_bid[bidders, slot] = utility[bidders, slot_task[slot]]
+            winning_bid[bidders, slot] = bids[bidders, slot_task[slot]]
             winner[bidders, slot] = bidders
         # (2) consensus: slot by slot, the highest bid among the robot's own list and those
         # it hears (a tie keeps the earlier list)
