@@ -12,7 +12,8 @@ from sb3_swarm.envs.layout import observation_size
 from sb3_swarm.envs.world import SwarmWorld
 from sb3_swarm.evaluation import evaluate_methods
 from sb3_swarm.heuristics import make_heuristic
-from sb3_swarm.imitation.dagger import ActorPolicy, DAggerConfig, dagger, imitate
+from sb3_swarm.imitation.dagger import ActorPolicy, DAggerConfig, bid_choices, collect, dagger, imitate
+from sb3_swarm.storage.metadata import config_for_model
 
 
 def new_actor(config, arch="per_task", seed=0):
@@ -86,6 +87,30 @@ def test_imitation_beats_greedy_utility_where_coordination_matters():
     assert student.mean() > baseline + 0.03 and student.min() > baseline, (student, baseline)
 
 
+def test_bid_rounds_let_the_learned_bid_auction_drive_the_students_episodes():
+    """With ``bid_rounds`` the student-driven episode is the one its learned-bid auction drives
+    (a hand-run loop of :func:`bid_choices`), not the one its argmax drives; labels stay the
+    teacher's."""
+    model = LIA_MADDPG.load("policies/lia_maddpg-N60-M10.zip")
+    config = config_for_model(model.swarm_metadata, make_config(n_robots=12, n_tasks=3))
+    actor = model.policy.actor
+    oracle = make_heuristic("oracle")
+    by_bids = collect(actor, oracle, config, 5, teacher_drives=False, bid_rounds=3)
+    by_argmax = collect(actor, oracle, config, 5, teacher_drives=False)
+    world = SwarmWorld(config)
+    world.reset(5)
+    oracle.reset(5)
+    observations, labels = [], []
+    while not world.done:
+        observations.append(world.observe().copy())
+        labels.append(oracle.act(world, None))
+        world.step(bid_choices(actor, world, observations[-1], 3))
+    assert np.array_equal(by_bids.observations, np.stack(observations))
+    assert np.array_equal(by_bids.labels, np.stack(labels))
+    assert by_bids.observations.shape != by_argmax.observations.shape or not np.array_equal(
+        by_bids.observations, by_argmax.observations)
+
+
 def test_set_actor_sees_neighbours_relative_to_each_task():
     config = make_config(n_robots=12, n_tasks=3)
     actor = new_actor(config, arch="set")
@@ -121,7 +146,7 @@ def test_imitate_trains_a_models_actor_and_its_target():
 
 
 @pytest.mark.parametrize("field,value", [("rounds", 0), ("episodes", -1), ("epochs", 1.5),
-                                         ("learning_rate", 0.0)])
+                                         ("learning_rate", 0.0), ("bid_rounds", -1)])
 def test_bad_dagger_settings_name_the_field(field, value):
     with pytest.raises(ValueError, match=field):
         DAggerConfig(**{field: value})

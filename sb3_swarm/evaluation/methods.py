@@ -8,7 +8,6 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import torch as th
 
 from sb3_swarm.common.torch_layers import SwarmActor
 from sb3_swarm.envs.config import SwarmConfig
@@ -16,10 +15,10 @@ from sb3_swarm.envs.world import SwarmWorld
 from sb3_swarm.heuristics import (
     HEURISTICS,
     PolicyImprovement,
-    cbaa_choices,
     is_heuristic,
     make_heuristic,
 )
+from sb3_swarm.imitation.dagger import bid_choices
 from sb3_swarm.storage.metadata import (
     ModelMismatchError,
     check_compatible,
@@ -101,11 +100,7 @@ class LearnedBidAuction:
         self.base.reset(seed)
 
     def act(self, world: SwarmWorld, obs: np.ndarray | None) -> np.ndarray:
-        with th.no_grad():
-            observations = th.as_tensor(obs, dtype=th.float32, device=self.base.model.device)
-            logits = self.actor.logits(observations)[:, : world.n_tasks]
-            bids = th.log_softmax(logits, -1).cpu().numpy()
-        return cbaa_choices(world, bids, bids.argmax(-1), self.rounds)
+        return bid_choices(self.actor, world, obs, self.rounds, self.base.model.device)
 
 
 def saved_policy_module(path: str) -> str | None:

@@ -23,24 +23,38 @@ from torch import nn
 
 from sb3_swarm.envs.config import SwarmConfig
 from sb3_swarm.envs.world import SwarmWorld
-from sb3_swarm.heuristics import make_heuristic
+from sb3_swarm.heuristics import cbaa_choices, make_heuristic
 
 TRAINING_SEED_BASE = 10_000  # DAgger episodes draw seeds 10_000 + ..., below validation's 90_000
 
 
+def bid_choices(actor: nn.Module, world: SwarmWorld, obs: np.ndarray, rounds: int,
+                device: th.device | str = "cpu") -> np.ndarray:
+    """(N,) the learned-bid auction (``ZIP+cbaa``): cbaa's ``rounds`` of bidding and consensus
+    in which each free robot bids on every slot of task j the actor's log-probability of j
+    (the actor on ``device``); a robot that wins no slot takes the actor's argmax."""
+    with th.no_grad():
+        logits = actor.logits(th.as_tensor(obs, dtype=th.float32, device=device))
+        bids = th.log_softmax(logits[:, : world.n_tasks], -1).cpu().numpy()
+    return cbaa_choices(world, bids, bids.argmax(-1), rounds)
+
+
 class ActorPolicy:
-    """A student actor as a :class:`~sb3_swarm.heuristics.SwarmPolicy`: argmax of its logits."""
+    """A student actor as a :class:`~sb3_swarm.heuristics.SwarmPolicy`: argmax of its logits,
+    or with ``bid_rounds`` > 0 its learned-bid auction (:func:`bid_choices`)."""
 
     needs_obs = True
     reward_mode = "utility"
 
-    def __init__(self, actor: nn.Module) -> None:
-        self.actor = actor
+    def __init__(self, actor: nn.Module, bid_rounds: int = 0) -> None:
+        self.actor, self.bid_rounds = actor, bid_rounds
 
     def reset(self, seed: int) -> None:
         pass
 
     def act(self, world: SwarmWorld, obs: np.ndarray | None) -> np.ndarray:
+        if self.bid_rounds:
+            return bid_choices(self.actor, world, obs, self.bid_rounds)
         with th.no_grad():
             logits = self.actor.logits(th.as_tensor(obs))
         choices = logits.argmax(-1).numpy()
@@ -64,6 +78,10 @@ class DAggerConfig:
         steps holding about that many free robots) and Adam learning rate.
     max_samples
         Cap on the aggregated data; the oldest samples are dropped first.
+    bid_rounds
+        0: the student's argmax drives rounds 1+; K > 0: its learned-bid auction with K rounds
+        (:func:`bid_choices`) drives them, so that a student meant to run as ``ZIP+cbaa`` learns
+        on the states that auction visits.
     """
 
     rounds: int = 3
@@ -72,12 +90,13 @@ class DAggerConfig:
     batch_size: int = 1024
     learning_rate: float = 1e-3
     max_samples: int = 400_000
+    bid_rounds: int = 0
 
     def __post_init__(self) -> None:
-        for name in ("rounds", "episodes", "epochs", "batch_size", "max_samples"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-                raise ValueError(f"DAggerConfig.{name}={value!r}: must be an integer >= 1")
+        for name in ("rounds", "episodes", "epochs", "batch_size", "max_samples", "bid_rounds"):
+            value, least = getattr(self, name), 0 if name == "bid_rounds" else 1
+            if isinstance(value, bool) or not isinstance(value, int) or value < least:
+                raise ValueError(f"DAggerConfig.{name}={value!r}: must be an integer >= {least}")
         if not self.learning_rate > 0:
             raise ValueError(f"DAggerConfig.learning_rate={self.learning_rate!r}: must be > 0")
 
@@ -107,12 +126,14 @@ class SwarmSteps:
 
 
 def collect(actor: nn.Module, teacher, config: SwarmConfig, seed: int,
-            teacher_drives: bool) -> SwarmSteps:
-    """One episode: every robot's observations and the teacher's choices, world step by step."""
+            teacher_drives: bool, bid_rounds: int = 0) -> SwarmSteps:
+    """One episode: every robot's observations and the teacher's choices, world step by step;
+    driven by the teacher or by the student (its argmax, or its learned-bid auction with
+    ``bid_rounds`` > 0)."""
     world = SwarmWorld(config)
     world.reset(seed)
     teacher.reset(seed)
-    student = ActorPolicy(actor)
+    student = ActorPolicy(actor, bid_rounds)
     observations, labels, free = [], [], []
     while not world.done:
         obs = world.observe()
@@ -261,7 +282,7 @@ def dagger(actor: nn.Module, configs: Sequence[SwarmConfig], teacher: str = "ora
             config = configs[episode % len(configs)]
             episode_seed = TRAINING_SEED_BASE + 1000 * seed + settings.episodes * round_index + episode
             steps = collect(actor, teacher_policy, config, episode_seed,
-                            teacher_drives=round_index == 0)
+                            teacher_drives=round_index == 0, bid_rounds=settings.bid_rounds)
             if whole_swarms:
                 episodes.append(steps)
             else:
