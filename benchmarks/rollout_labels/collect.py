@@ -16,7 +16,7 @@ from sb3_swarm import LIA_MADDPG
 from sb3_swarm.envs.config import make_config
 from sb3_swarm.envs.world import SwarmWorld
 from sb3_swarm.heuristics import make_heuristic
-from sb3_swarm.imitation.rollout import commitment_values
+from sb3_swarm.imitation.rollout import commitment_values, student_step
 from sb3_swarm.storage.metadata import config_for_model
 
 
@@ -35,10 +35,7 @@ def episode(args):
     while not w.done:
         obs = w.observe().copy()
         free = ~w.robot_bound
-        with th.no_grad():
-            logits = actor.logits(th.as_tensor(obs), where=th.as_tensor(free)).numpy()
-        choices = w.robot_target.copy()
-        choices[free] = logits.argmax(-1)
+        _, choices = student_step(actor, w, obs)
         room = w.capacity > w.task_bound
         if w.step_count % 4 == 0:
             L["allobs"].append(obs[free])

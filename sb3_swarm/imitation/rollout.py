@@ -38,15 +38,20 @@ from sb3_swarm.imitation.dagger import DAggerConfig, fit, validate
 ROLLOUT_SEED_BASE = 50_000  # rollout episodes: seeds 50_000 + ..., below validation's 90_000
 
 
-def student_choices(actor: nn.Module, world: SwarmWorld, obs: np.ndarray) -> np.ndarray:
-    """(N,) the actor's argmax for the free robots (only they are scored), bound targets kept."""
+def student_step(actor: nn.Module, world: SwarmWorld, obs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The free robots' logits (F, max_tasks; only they are scored) and every robot's choice
+    (N,): the actor's argmax for the free robots, bound targets kept."""
     free = ~world.robot_bound
+    with th.no_grad():
+        logits = actor.logits(th.as_tensor(obs), where=th.as_tensor(free)).numpy()
     choices = world.robot_target.copy()
-    if free.any():
-        with th.no_grad():
-            logits = actor.logits(th.as_tensor(obs), where=th.as_tensor(free))
-        choices[free] = logits.argmax(-1).numpy()
-    return choices
+    choices[free] = logits.argmax(-1)
+    return logits, choices
+
+
+def student_choices(actor: nn.Module, world: SwarmWorld, obs: np.ndarray) -> np.ndarray:
+    """(N,) the choices of :func:`student_step`."""
+    return student_step(actor, world, obs)[1]
 
 
 def commitment_values(actor: nn.Module, world: SwarmWorld, robot: int,
@@ -131,10 +136,7 @@ def collect_improvements(actor: nn.Module, config: SwarmConfig, seed: int,
     while not world.done:
         obs = world.observe().copy()
         free = ~world.robot_bound
-        with th.no_grad():
-            logits = actor.logits(th.as_tensor(obs), where=th.as_tensor(free)).numpy()
-        choices = world.robot_target.copy()
-        choices[free] = logits.argmax(-1)
+        logits, choices = student_step(actor, world, obs)
         student = choices[free]
         step_labels, step_improved = student.copy(), np.zeros(free.sum(), dtype=bool)
         room = world.capacity > world.task_bound
