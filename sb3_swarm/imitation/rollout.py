@@ -25,6 +25,7 @@ import multiprocessing
 import time
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor
+from contextlib import nullcontext
 from dataclasses import dataclass
 
 import numpy as np
@@ -201,39 +202,38 @@ def rollout_iteration(actor: nn.Module, configs: Sequence[SwarmConfig],
     rng = np.random.default_rng([seed, 11])
     pool = (ProcessPoolExecutor(workers, multiprocessing.get_context("spawn"),
                                 initializer=th.set_num_threads, initargs=(1,))
-            if workers > 1 else None)
-    episodes: list[RolloutSteps] = []
-    history, seconds = [], 0.0
-    for round_index in range(settings.rounds):
-        start = time.perf_counter()
-        seeds = [ROLLOUT_SEED_BASE + 1000 * seed + settings.episodes * round_index + episode
-                 for episode in range(settings.episodes)]
-        worlds = [configs[episode % len(configs)] for episode in range(settings.episodes)]
-        run = map if pool is None else pool.map
-        episodes += run(collect_improvements, [actor] * len(seeds), worlds, seeds,
-                        [settings] * len(seeds))
-        observations = np.concatenate([steps.observations for steps in episodes])
-        labels = np.concatenate([steps.labels for steps in episodes])
-        student = np.concatenate([steps.student for steps in episodes])
-        improved = np.concatenate([steps.improved for steps in episodes])
-        repeat = np.where(improved, settings.improved_repeat, 1)
-        fit_settings = DAggerConfig(epochs=settings.epochs, batch_size=settings.batch_size,
-                                    learning_rate=settings.learning_rate)
-        loss = fit(actor, observations.repeat(repeat, 0), labels.repeat(repeat), fit_settings,
-                   optimizer, rng)
-        seconds += time.perf_counter() - start
-        gains = np.concatenate([steps.gains for steps in episodes])
-        changed = labels[improved] != student[improved]
-        row = {"round": round_index, "labels": int(improved.sum()),
-               "changed": float(changed.mean()) if changed.size else 0.0,
-               "gain": float(gains.mean()) if gains.size else 0.0, "loss": loss,
-               "seconds": seconds, **validate(actor, validation, validation_scenarios)}
-        history.append(row)
-        if on_round is not None:
-            on_round(row)
-        if verbose:
-            print(", ".join(f"{key} {value:.3f}" if isinstance(value, float) else f"{key} {value}"
-                            for key, value in row.items()), flush=True)
-    if pool is not None:
-        pool.shutdown()
+            if workers > 1 else nullcontext())
+    with pool:
+        episodes: list[RolloutSteps] = []
+        history, seconds = [], 0.0
+        for round_index in range(settings.rounds):
+            start = time.perf_counter()
+            seeds = [ROLLOUT_SEED_BASE + 1000 * seed + settings.episodes * round_index + episode
+                     for episode in range(settings.episodes)]
+            worlds = [configs[episode % len(configs)] for episode in range(settings.episodes)]
+            run = map if workers == 1 else pool.map
+            episodes += run(collect_improvements, [actor] * len(seeds), worlds, seeds,
+                            [settings] * len(seeds))
+            observations = np.concatenate([steps.observations for steps in episodes])
+            labels = np.concatenate([steps.labels for steps in episodes])
+            student = np.concatenate([steps.student for steps in episodes])
+            improved = np.concatenate([steps.improved for steps in episodes])
+            repeat = np.where(improved, settings.improved_repeat, 1)
+            fit_settings = DAggerConfig(epochs=settings.epochs, batch_size=settings.batch_size,
+                                        learning_rate=settings.learning_rate)
+            loss = fit(actor, observations.repeat(repeat, 0), labels.repeat(repeat), fit_settings,
+                       optimizer, rng)
+            seconds += time.perf_counter() - start
+            gains = np.concatenate([steps.gains for steps in episodes])
+            changed = labels[improved] != student[improved]
+            row = {"round": round_index, "labels": int(improved.sum()),
+                   "changed": float(changed.mean()) if changed.size else 0.0,
+                   "gain": float(gains.mean()) if gains.size else 0.0, "loss": loss,
+                   "seconds": seconds, **validate(actor, validation, validation_scenarios)}
+            history.append(row)
+            if on_round is not None:
+                on_round(row)
+            if verbose:
+                print(", ".join(f"{key} {value:.3f}" if isinstance(value, float) else f"{key} {value}"
+                                for key, value in row.items()), flush=True)
     return history
