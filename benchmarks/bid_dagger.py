@@ -13,10 +13,9 @@ import time
 import torch as th
 
 from sb3_swarm import LIA_MADDPG
-from sb3_swarm.envs import make_config
 from sb3_swarm.evaluation import VALIDATION_FIRST_SEED, evaluate_methods
 from sb3_swarm.imitation.dagger import ActorPolicy, DAggerConfig, dagger
-from sb3_swarm.storage.metadata import config_for_model
+from sb3_swarm.storage.metadata import preset_configs
 
 
 def main() -> None:
@@ -36,13 +35,9 @@ def main() -> None:
     th.set_num_threads(1)
     model = LIA_MADDPG.load(a.zip)
     actor, meta = model.policy.actor, model.swarm_metadata
-
-    def configs(scales):
-        return [config_for_model(meta, make_config(preset=scale)) for scale in scales]
-
     def validation() -> dict[str, float]:
         result = {}
-        for config in configs(a.validation_scales):
+        for config in preset_configs(meta, a.validation_scales):
             methods = [("alone", ActorPolicy(actor)), ("+cbaa", ActorPolicy(actor, a.bid_rounds))]
             _, summary = evaluate_methods(methods, config, n_scenarios=a.scenarios,
                                           first_seed=VALIDATION_FIRST_SEED)
@@ -55,7 +50,7 @@ def main() -> None:
     start = time.perf_counter()
     settings = DAggerConfig(rounds=a.rounds, episodes=a.episodes, epochs=a.epochs,
                             learning_rate=a.lr, bid_rounds=a.bid_rounds)
-    history = dagger(actor, configs(a.scales), "oracle", settings, seed=a.seed, verbose=1)
+    history = dagger(actor, preset_configs(meta, a.scales), "oracle", settings, seed=a.seed, verbose=1)
     seconds = time.perf_counter() - start
     model.policy.actor_target.load_state_dict(actor.state_dict())
     model.imitation_history = [*getattr(model, "imitation_history", []), *history]

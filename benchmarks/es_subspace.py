@@ -17,11 +17,11 @@ import numpy as np
 import torch as th
 
 from sb3_swarm import LIA_MADDPG
-from sb3_swarm.envs.config import make_config
 from sb3_swarm.envs.world import SwarmWorld
 from sb3_swarm.heuristics import utility_bound
 from sb3_swarm.imitation.dagger import validate
-from sb3_swarm.storage.metadata import config_for_model
+from sb3_swarm.imitation.rollout import student_choices
+from sb3_swarm.storage.metadata import preset_configs
 
 SUB = ("net.out", "net.norms", "net.inp.bias", "net.layers.0.bias")
 G = {}
@@ -37,10 +37,7 @@ def init(zip_):
 
 
 def set_vec(params, vec):
-    k = 0
-    for p in params:
-        p.data.copy_(th.as_tensor(vec[k : k + p.numel()]).view_as(p))
-        k += p.numel()
+    th.nn.utils.vector_to_parameters(th.as_tensor(vec), params)
 
 
 def natu(args):
@@ -48,18 +45,12 @@ def natu(args):
     actor = G["actor"]
     set_vec(G["params"], vec)
     if scale not in G["cfg"]:
-        G["cfg"][scale] = config_for_model(G["meta"], make_config(preset=scale))
+        (G["cfg"][scale],) = preset_configs(G["meta"], [scale])
     w = SwarmWorld(G["cfg"][scale])
     w.reset(seed)
     bound = utility_bound(w)
-    with th.no_grad():
-        while not w.done:
-            free = ~w.robot_bound
-            c = w.robot_target.copy()
-            c[free] = (
-                actor.logits(th.as_tensor(w.observe()), where=th.as_tensor(free)).argmax(-1).numpy()
-            )
-            w.step(c)
+    while not w.done:
+        w.step(student_choices(actor, w, w.observe()))
     return w.utility().sum() / bound
 
 
@@ -76,7 +67,7 @@ if __name__ == "__main__":
     p.add_argument("--val-every", type=int, default=10)
     a = p.parse_args()
     init(a.zip)
-    theta = th.cat([q.detach().flatten() for q in G["params"]]).numpy().astype(np.float64)
+    theta = th.nn.utils.parameters_to_vector(G["params"]).detach().numpy().astype(np.float64)
     theta0 = theta.copy()
     print("dims", theta.size, flush=True)
     pool = ProcessPoolExecutor(
@@ -84,7 +75,7 @@ if __name__ == "__main__":
     )
     rng = np.random.default_rng(0)
     m_, v_ = np.zeros_like(theta), np.zeros_like(theta)
-    vcfg = [config_for_model(G["meta"], make_config(preset=s)) for s in a.scales]
+    vcfg = preset_configs(G["meta"], a.scales)
     log = []
     start = time.perf_counter()
     for it in range(a.iters):

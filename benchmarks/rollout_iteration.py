@@ -17,10 +17,9 @@ from pathlib import Path
 import torch as th
 
 from sb3_swarm import LIA_MADDPG
-from sb3_swarm.envs import make_config
 from sb3_swarm.imitation.dagger import validate
 from sb3_swarm.imitation.rollout import RolloutConfig, rollout_iteration
-from sb3_swarm.storage.metadata import config_for_model
+from sb3_swarm.storage.metadata import preset_configs
 
 
 def main() -> None:
@@ -50,11 +49,8 @@ def main() -> None:
                              candidates=a.candidates, horizon=a.horizon, improved_repeat=a.repeat,
                              epochs=a.epochs, learning_rate=a.lr)
 
-    def configs(scales):
-        return [config_for_model(meta, make_config(preset=scale)) for scale in scales]
-
     start = time.perf_counter()
-    before = validate(model.policy.actor, configs(a.validation_scales), a.validation_scenarios)
+    before = validate(model.policy.actor, preset_configs(meta, a.validation_scales), a.validation_scenarios)
     history = [{"round": -1, **before, "wall_s": time.perf_counter() - start}]
     print(json.dumps(history[0]), flush=True)
 
@@ -67,8 +63,8 @@ def main() -> None:
         tmp.write_text(json.dumps({"args": vars(a), "history": history}, indent=1))
         os.replace(tmp, out / "history.json")
 
-    rollout_iteration(model.policy.actor, configs(a.scales), settings, seed=a.seed,
-                      validation=configs(a.validation_scales),
+    rollout_iteration(model.policy.actor, preset_configs(meta, a.scales), settings, seed=a.seed,
+                      validation=preset_configs(meta, a.validation_scales),
                       validation_scenarios=a.validation_scenarios, workers=a.workers, on_round=save)
 
 

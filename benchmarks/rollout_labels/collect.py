@@ -13,11 +13,10 @@ import numpy as np
 import torch as th
 
 from sb3_swarm import LIA_MADDPG
-from sb3_swarm.envs.config import make_config
 from sb3_swarm.envs.world import SwarmWorld
 from sb3_swarm.heuristics import make_heuristic
 from sb3_swarm.imitation.rollout import commitment_values, student_step
-from sb3_swarm.storage.metadata import config_for_model
+from sb3_swarm.storage.metadata import preset_configs
 
 
 def episode(args):
@@ -25,7 +24,7 @@ def episode(args):
     th.set_num_threads(1)
     m = LIA_MADDPG.load(zip_)
     actor = m.policy.actor
-    cfg = config_for_model(m.swarm_metadata, make_config(preset=scale))
+    (cfg,) = preset_configs(m.swarm_metadata, [scale])
     oracle = make_heuristic("oracle")
     rng = np.random.default_rng([seed, 11])
     w = SwarmWorld(cfg)

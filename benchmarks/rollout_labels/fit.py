@@ -14,9 +14,8 @@ import numpy as np
 import torch as th
 
 from sb3_swarm import LIA_MADDPG
-from sb3_swarm.envs.config import make_config
 from sb3_swarm.imitation.dagger import validate
-from sb3_swarm.storage.metadata import config_for_model
+from sb3_swarm.storage.metadata import preset_configs
 
 th.set_num_threads(1)
 
@@ -45,12 +44,10 @@ stud = d["student"]
 n = len(obs)
 # per-row target over the max_tasks slots
 V = np.full((n, 10), -np.inf)
-for k in range(n):
-    t = tasks[k][tasks[k] >= 0]
-    V[k, t] = values[k][: len(t)]
+tried = tasks >= 0  # values are padded in step with tasks
+V[np.nonzero(tried)[0], tasks[tried]] = values[tried]
 best = V.argmax(1)
 v_stud = V[np.arange(n), stud]
-v_stud = np.where(np.isfinite(v_stud), v_stud, -np.inf)
 gain = V.max(1) - np.where(np.isfinite(v_stud), v_stud, V.max(1))
 fin = np.isfinite(V)
 spread = np.nanmax(np.where(fin, V, np.nan), 1) - np.nanmin(np.where(fin, V, np.nan), 1)
@@ -80,7 +77,7 @@ rows = obs[use]
 allobs = th.as_tensor(d["allobs"])
 opt = th.optim.Adam(actor.parameters(), lr=a.lr)
 rng = np.random.default_rng(0)
-cfgs = [config_for_model(m.swarm_metadata, make_config(preset=s)) for s in a.scales]
+cfgs = preset_configs(m.swarm_metadata, a.scales)
 actor.train(True)
 for _ in range(a.steps):
     i = th.as_tensor(rng.integers(len(rows), size=a.batch))

@@ -9,15 +9,14 @@ import numpy as np
 import torch as th
 
 from sb3_swarm import LIA_MADDPG
-from sb3_swarm.envs.config import make_config
 from sb3_swarm.evaluation import evaluate_methods
-from sb3_swarm.storage.metadata import config_for_model
+from sb3_swarm.storage.metadata import preset_configs
 
 th.set_num_threads(1)
 
 base = LIA_MADDPG.load("policies/lia_maddpg-N60-M10.zip").policy.actor
-new = LIA_MADDPG.load(sys.argv[1]).policy.actor
-meta = LIA_MADDPG.load(sys.argv[1]).swarm_metadata
+fitted = LIA_MADDPG.load(sys.argv[1])
+new, meta = fitted.policy.actor, fitted.swarm_metadata
 
 
 class Mix:
@@ -43,8 +42,7 @@ class Mix:
         return np.where(world.robot_bound, world.robot_target, c)
 
 
-for scale in sys.argv[2:]:
-    cfg = config_for_model(meta, make_config(preset=scale))
+for cfg, scale in zip(preset_configs(meta, sys.argv[2:]), sys.argv[2:]):
     _, summary = evaluate_methods(
         [(f"f{f}", Mix(f)) for f in (0.0, 0.1, 0.3, 1.0)], cfg, n_scenarios=30, first_seed=90000
     )

@@ -145,6 +145,12 @@ def collect(actor: nn.Module, teacher, config: SwarmConfig, seed: int,
     return SwarmSteps(np.stack(observations), np.stack(labels), np.stack(free))
 
 
+def format_row(row: dict) -> str:
+    """A history row on one line (floats to 3 decimals), as ``verbose`` prints it."""
+    return ", ".join(f"{key} {value:.3f}" if isinstance(value, float) else f"{key} {value}"
+                     for key, value in row.items())
+
+
 def descend(actor: nn.Module, epoch_losses: Callable[[], Iterable[th.Tensor]], epochs: int,
             optimizer: th.optim.Optimizer) -> float:
     """``epochs`` passes of one optimizer step per minibatch loss that ``epoch_losses()`` yields
@@ -305,8 +311,7 @@ def dagger(actor: nn.Module, configs: Sequence[SwarmConfig], teacher: str = "ora
                "seconds": seconds, **validate(actor, validation, validation_scenarios)}
         history.append(row)
         if verbose:
-            print(", ".join(f"{key} {value:.3f}" if isinstance(value, float) else f"{key} {value}"
-                            for key, value in row.items()), flush=True)
+            print(format_row(row), flush=True)
     return history
 
 
@@ -354,8 +359,7 @@ def imitate(model, scales: Sequence[str] | None = None, teacher: str = "oracle",
     **settings
         :class:`DAggerConfig` fields (``rounds``, ``episodes``, ``epochs``, ...).
     """
-    from sb3_swarm.envs.config import make_config
-    from sb3_swarm.storage.metadata import config_for_model
+    from sb3_swarm.storage.metadata import preset_configs
 
     check_imitation_settings({"scales": scales, "teacher": teacher,
                               "validation_scales": list(validation_scales), **settings})
@@ -365,13 +369,8 @@ def imitate(model, scales: Sequence[str] | None = None, teacher: str = "oracle",
         raise ValueError(f"{type(model).__name__} has no swarm actor with logits to imitate into")
     if scales is None:
         scales = [f"N{meta['trained_n_robots']}-M{meta['trained_n_tasks']}"]
-    dynamics = {key: meta[key] for key in ("reward_mode",) if key in meta}
-
-    def configs_of(presets):
-        return [config_for_model(meta, make_config(preset=scale, **dynamics)) for scale in presets]
-
-    history = dagger(actor, configs_of(scales), teacher, DAggerConfig(**settings), seed, verbose,
-                     configs_of(validation_scales), validation_scenarios)
+    history = dagger(actor, preset_configs(meta, scales), teacher, DAggerConfig(**settings), seed,
+                     verbose, preset_configs(meta, validation_scales), validation_scenarios)
     target = getattr(model.policy, "actor_target", None)
     if target is not None:
         target.load_state_dict(actor.state_dict())

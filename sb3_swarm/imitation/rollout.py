@@ -34,7 +34,7 @@ from torch import nn
 
 from sb3_swarm.envs.config import SwarmConfig
 from sb3_swarm.envs.world import SwarmWorld
-from sb3_swarm.imitation.dagger import DAggerConfig, fit, validate
+from sb3_swarm.imitation.dagger import DAggerConfig, fit, format_row, validate
 
 ROLLOUT_SEED_BASE = 50_000  # rollout episodes: seeds 50_000 + ..., below validation's 90_000
 
@@ -162,6 +162,25 @@ def collect_improvements(actor: nn.Module, config: SwarmConfig, seed: int,
                         np.concatenate(students), np.concatenate(improved), np.asarray(gains))
 
 
+def _fit_round(actor: nn.Module, episodes: Sequence[RolloutSteps], settings: RolloutConfig,
+               optimizer: th.optim.Optimizer, rng: np.random.Generator) -> dict:
+    """Fit the actor to every episode's labels so far (a rollout label counts
+    ``improved_repeat`` times); ``labels``, ``changed``, ``gain`` and ``loss`` of the round."""
+    observations = np.concatenate([steps.observations for steps in episodes])
+    labels = np.concatenate([steps.labels for steps in episodes])
+    student = np.concatenate([steps.student for steps in episodes])
+    improved = np.concatenate([steps.improved for steps in episodes])
+    gains = np.concatenate([steps.gains for steps in episodes])
+    repeat = np.where(improved, settings.improved_repeat, 1)
+    fit_settings = DAggerConfig(epochs=settings.epochs, batch_size=settings.batch_size,
+                                learning_rate=settings.learning_rate)
+    loss = fit(actor, observations.repeat(repeat, 0), labels.repeat(repeat), fit_settings,
+               optimizer, rng)
+    changed = labels[improved] != student[improved]
+    return {"labels": int(improved.sum()), "changed": float(changed.mean()) if changed.size else 0.0,
+            "gain": float(gains.mean()) if gains.size else 0.0, "loss": loss}
+
+
 def rollout_iteration(actor: nn.Module, configs: Sequence[SwarmConfig],
                       settings: RolloutConfig | None = None, seed: int = 0, verbose: int = 0,
                       validation: Sequence[SwarmConfig] = (),
@@ -203,37 +222,24 @@ def rollout_iteration(actor: nn.Module, configs: Sequence[SwarmConfig],
     pool = (ProcessPoolExecutor(workers, multiprocessing.get_context("spawn"),
                                 initializer=th.set_num_threads, initargs=(1,))
             if workers > 1 else nullcontext())
+    run = map if workers == 1 else pool.map
+    episodes: list[RolloutSteps] = []
+    history, seconds = [], 0.0
     with pool:
-        episodes: list[RolloutSteps] = []
-        history, seconds = [], 0.0
         for round_index in range(settings.rounds):
             start = time.perf_counter()
             seeds = [ROLLOUT_SEED_BASE + 1000 * seed + settings.episodes * round_index + episode
                      for episode in range(settings.episodes)]
             worlds = [configs[episode % len(configs)] for episode in range(settings.episodes)]
-            run = map if workers == 1 else pool.map
             episodes += run(collect_improvements, [actor] * len(seeds), worlds, seeds,
                             [settings] * len(seeds))
-            observations = np.concatenate([steps.observations for steps in episodes])
-            labels = np.concatenate([steps.labels for steps in episodes])
-            student = np.concatenate([steps.student for steps in episodes])
-            improved = np.concatenate([steps.improved for steps in episodes])
-            repeat = np.where(improved, settings.improved_repeat, 1)
-            fit_settings = DAggerConfig(epochs=settings.epochs, batch_size=settings.batch_size,
-                                        learning_rate=settings.learning_rate)
-            loss = fit(actor, observations.repeat(repeat, 0), labels.repeat(repeat), fit_settings,
-                       optimizer, rng)
+            stats = _fit_round(actor, episodes, settings, optimizer, rng)
             seconds += time.perf_counter() - start
-            gains = np.concatenate([steps.gains for steps in episodes])
-            changed = labels[improved] != student[improved]
-            row = {"round": round_index, "labels": int(improved.sum()),
-                   "changed": float(changed.mean()) if changed.size else 0.0,
-                   "gain": float(gains.mean()) if gains.size else 0.0, "loss": loss,
-                   "seconds": seconds, **validate(actor, validation, validation_scenarios)}
+            row = {"round": round_index, **stats, "seconds": seconds,
+                   **validate(actor, validation, validation_scenarios)}
             history.append(row)
             if on_round is not None:
                 on_round(row)
             if verbose:
-                print(", ".join(f"{key} {value:.3f}" if isinstance(value, float) else f"{key} {value}"
-                                for key, value in row.items()), flush=True)
+                print(format_row(row), flush=True)
     return history

@@ -92,6 +92,15 @@ def config_for_model(metadata: dict[str, Any], config: SwarmConfig) -> SwarmConf
     return config.replace(**fields, obs_layout=layout_of(metadata))
 
 
+def preset_configs(metadata: dict[str, Any], presets: list[str] | tuple[str, ...]) -> list[SwarmConfig]:
+    """The worlds of ``presets`` (``"N60-M10"``, ...) with the model's observation fields and
+    reward mode (:func:`config_for_model`)."""
+    from sb3_swarm.envs.config import make_config
+
+    dynamics = {key: metadata[key] for key in ("reward_mode",) if key in metadata}
+    return [config_for_model(metadata, make_config(preset=preset, **dynamics)) for preset in presets]
+
+
 def infer_metadata(observation_size_: int, action_space: Any, config: SwarmConfig,
                    algo: str) -> dict[str, Any]:
     """Metadata for a plain SB3 model from its spaces (max_tasks and alpha recovered)."""
