@@ -1,10 +1,12 @@
 """DAgger continuation of a student for the auction it bids into (``bid_rounds``): rounds 1+ of
-DAgger driven by the student's learned-bid auction (``ZIP+cbaa``), oracle labels; validation
-NATU of ZIP+cbaa and of ZIP alone before and after (benchmarks/RESULTS.md "Learned bids,
-trained for their auction").
+DAgger driven by the student's learned-bid auction (``ZIP+cbaa``, or ``ZIP+price`` with
+``--bid-protocol price``), oracle labels; validation NATU of ZIP alone, ZIP+cbaa (10 rounds)
+and ZIP+price (30 rounds) before and after (benchmarks/RESULTS.md "Learned bids, trained for
+their auction").
 
 python benchmarks/bid_dagger.py ZIP OUT.zip [--scales N60-M10 N45-M6 N150-M10 N240-M8
-    --rounds 3 --episodes 24 --epochs 2 --lr 3e-4 --bid-rounds 10 --seed 1 --scenarios 30]
+    --rounds 3 --episodes 24 --epochs 2 --lr 3e-4 --bid-protocol cbaa --bid-rounds 10
+    --contest-weight 0 --seed 1 --scenarios 30]
 """
 import argparse
 import json
@@ -14,7 +16,8 @@ import torch as th
 
 from sb3_swarm import LIA_MADDPG
 from sb3_swarm.evaluation import VALIDATION_FIRST_SEED, evaluate_methods
-from sb3_swarm.imitation.dagger import ActorPolicy, DAggerConfig, dagger
+from sb3_swarm.evaluation.methods import BID_ROUNDS, PRICE_ROUNDS
+from sb3_swarm.imitation.dagger import BID_PROTOCOLS, ActorPolicy, DAggerConfig, dagger
 from sb3_swarm.storage.metadata import preset_configs
 
 
@@ -28,17 +31,21 @@ def main() -> None:
     p.add_argument("--episodes", type=int, default=24)
     p.add_argument("--epochs", type=int, default=2)
     p.add_argument("--lr", type=float, default=3e-4)
-    p.add_argument("--bid-rounds", type=int, default=10)
+    p.add_argument("--bid-protocol", choices=BID_PROTOCOLS, default="cbaa")
+    p.add_argument("--bid-rounds", type=int, default=None, help="default: 10 (cbaa), 30 (price)")
+    p.add_argument("--contest-weight", type=float, default=0.0)
     p.add_argument("--seed", type=int, default=1)
     p.add_argument("--scenarios", type=int, default=30)
     a = p.parse_args()
+    a.bid_rounds = a.bid_rounds or (BID_ROUNDS if a.bid_protocol == "cbaa" else PRICE_ROUNDS)
     th.set_num_threads(1)
     model = LIA_MADDPG.load(a.zip)
     actor, meta = model.policy.actor, model.swarm_metadata
     def validation() -> dict[str, float]:
         result = {}
         for config in preset_configs(meta, a.validation_scales):
-            methods = [("alone", ActorPolicy(actor)), ("+cbaa", ActorPolicy(actor, a.bid_rounds))]
+            methods = [("alone", ActorPolicy(actor)), ("+cbaa", ActorPolicy(actor, BID_ROUNDS)),
+                       ("+price", ActorPolicy(actor, PRICE_ROUNDS, "price"))]
             _, summary = evaluate_methods(methods, config, n_scenarios=a.scenarios,
                                           first_seed=VALIDATION_FIRST_SEED)
             for row in summary:
@@ -49,7 +56,8 @@ def main() -> None:
     print(json.dumps({"before": before}), flush=True)
     start = time.perf_counter()
     settings = DAggerConfig(rounds=a.rounds, episodes=a.episodes, epochs=a.epochs,
-                            learning_rate=a.lr, bid_rounds=a.bid_rounds)
+                            learning_rate=a.lr, bid_rounds=a.bid_rounds, bid_protocol=a.bid_protocol,
+                            contest_weight=a.contest_weight)
     history = dagger(actor, preset_configs(meta, a.scales), "oracle", settings, seed=a.seed, verbose=1)
     seconds = time.perf_counter() - start
     model.policy.actor_target.load_state_dict(actor.state_dict())

@@ -1,17 +1,18 @@
-"""Learned bids in cbaa's rounds (``ZIP+cbaa``, issue 22) against cbaa, by rounds; and the time
-of one swarm step of each.
+"""Learned bids in cbaa's rounds (``ZIP+cbaa``, issue 22) against cbaa, and the price auction
+(``price_auction``, ``ZIP+price``), by rounds; and the time of one swarm step of each.
 
     python benchmarks/learned_bids.py policies/lia_maddpg-N60-M10.zip --scale N60-M10 \\
-        --rounds 1 3 10 30 --scenarios 30 [--sizes 60 300 1000]
+        --rounds 1 3 10 30 --scenarios 30 [--sizes 60 300 1000 --speed-rounds 10]
 
-For each number of rounds: NATU of cbaa and of the model's bids in cbaa's rounds
-(:class:`~sb3_swarm.evaluation.methods.LearnedBidAuction`) on held-out scenarios (seeds
-100000+), the share of scenarios the bids beat cbaa in at the same rounds (ties half), and the
-model alone; both send the same messages (a bid and a winner per slot, per round). With
-``--sizes``, the time of one swarm step (model inference on every robot's observations and the
-rounds; the neighbour search, which ``observe`` does, not counted) at N robots and M = 10, median
-of repeats over states of greedy_utility episodes, beside cbaa's on the same states; with the
-load average; one torch thread.
+For each number of rounds: NATU of cbaa, of the model's bids in cbaa's rounds
+(:class:`~sb3_swarm.evaluation.methods.LearnedBidAuction`), of the price auction on the utility
+and on the model's bids, on held-out scenarios (seeds 100000+), the share of scenarios each
+beats cbaa in at the same rounds (ties half), and the model alone; all send the same messages
+at the first step (two numbers per slot, per round: a bid and a winner, or a price and a
+holder). With ``--sizes``, the time of one swarm step (model inference on every robot's
+observations and the rounds; the neighbour search, which ``observe`` does, not counted) at N
+robots and M = 10, median of repeats over states of greedy_utility episodes, each method on
+the same states; with the load average; one torch thread.
 """
 
 from __future__ import annotations
@@ -36,31 +37,39 @@ def by_rounds(path: str, scale: str, rounds: list[int], scenarios: int) -> None:
     methods = [("model", model)]
     for r in rounds:
         methods += [(f"cbaa:{r}", make_heuristic(f"cbaa:rounds={r}")),
-                    (f"bids:{r}", LearnedBidAuction(model, rounds=r))]
+                    (f"bids:{r}", LearnedBidAuction(model, rounds=r)),
+                    (f"price:{r}", make_heuristic(f"price_auction:rounds={r}")),
+                    (f"price bids:{r}", LearnedBidAuction(model, rounds=r, protocol="price"))]
     start = time.perf_counter()
     rows, summary = evaluate_methods(methods, run_config, n_scenarios=scenarios)
     natu = {row["method"]: row["natu_mean"] for row in summary}
     n, m = config.n_robots, config.n_tasks
     print(f"{scale}, {scenarios} held-out scenarios, {time.perf_counter() - start:.0f} s, load "
           f"{os.getloadavg()[0]:.1f}; the model alone: {natu['model']:.3f}\n")
-    print("| rounds | floats a robot sends per step | cbaa | learned bids (wins vs cbaa) |\n"
-          "|---|---|---|---|")
+    print("| rounds | floats a robot sends per step | cbaa | learned bids in cbaa (wins vs cbaa) | "
+          "price_auction (wins vs cbaa) | learned bids in the price auction (wins vs cbaa) |\n"
+          "|---|---|---|---|---|---|")
     for r in rounds:
-        print(f"| {r} | {cbaa_floats(n, m, r)} | {natu[f'cbaa:{r}']:.3f} | "
-              f"{natu[f'bids:{r}']:.3f} ({wins(rows, f'bids:{r}', f'cbaa:{r}'):.2f}) |", flush=True)
+        cells = [f"{natu[f'{name}:{r}']:.3f} ({wins(rows, f'{name}:{r}', f'cbaa:{r}'):.2f})"
+                 for name in ("bids", "price", "price bids")]
+        print(f"| {r} | {cbaa_floats(n, m, r)} | {natu[f'cbaa:{r}']:.3f} | {' | '.join(cells)} |",
+              flush=True)
 
 
 def speed(path: str, sizes: list[int], repeats: int, rounds: int = 10) -> None:
     print(f"\nload average at the start {os.getloadavg()[0]:.1f}")
-    print(f"| N (M = 10) | learned bids ms/step | cbaa ms/step (rounds={rounds}) |\n|---|---|---|")
+    print(f"| N (M = 10), ms/step at {rounds} rounds | learned bids in cbaa | cbaa | "
+          "learned bids in the price auction | price_auction |\n|---|---|---|---|---|")
     for n in sizes:
         worlds = states(n, 10, 5)
         model, _ = load_model_policy(path, make_config(n_robots=n, n_tasks=10))
-        bids, cbaa = LearnedBidAuction(model, rounds=rounds), make_heuristic(f"cbaa:rounds={rounds}")
+        policies = [LearnedBidAuction(model, rounds=rounds), make_heuristic(f"cbaa:rounds={rounds}"),
+                    LearnedBidAuction(model, rounds=rounds, protocol="price"),
+                    make_heuristic(f"price_auction:rounds={rounds}")]
         pairs = [(world, world.observe().copy()) for world in worlds]
-        mine = median_ms(lambda pair, policy=bids: policy.act(*pair), pairs, repeats)
-        theirs = median_ms(lambda pair, policy=cbaa: policy.act(pair[0], None), pairs, repeats)
-        print(f"| {n} | {mine:.1f} | {theirs:.1f} |", flush=True)
+        times = [median_ms(lambda pair, policy=policy: policy.act(*pair), pairs, repeats)
+                 for policy in policies]
+        print(f"| {n} | {' | '.join(f'{t:.1f}' for t in times)} |", flush=True)
     print(f"load average at the end {os.getloadavg()[0]:.1f}")
 
 
@@ -72,12 +81,13 @@ def main() -> None:
     parser.add_argument("--scenarios", type=int, default=30)
     parser.add_argument("--sizes", type=int, nargs="*", default=[])
     parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--speed-rounds", type=int, default=10)
     args = parser.parse_args()
     torch.set_num_threads(1)
     if args.scenarios:
         by_rounds(args.zip, args.scale, args.rounds, args.scenarios)
     if args.sizes:
-        speed(args.zip, args.sizes, args.repeats)
+        speed(args.zip, args.sizes, args.repeats, args.speed_rounds)
 
 
 if __name__ == "__main__":

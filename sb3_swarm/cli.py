@@ -121,16 +121,20 @@ EVALUATE = """\
 Run methods on the same held-out scenarios (seeds from 100000) and compare them: NATU
 (utility over the scenario's bound U*), NATC (how soon robots bind), DR (share of scenarios
 won) and DR vs greedy. A method is a heuristic (random, greedy, greedy_utility,
-local_auction, cbaa, oracle: the ladder, weakest to strongest; options as cbaa:rounds=3), a
-model zip written by sb3-swarm train, or a plain SB3 zip as algo:path.zip; +pi adds policy
-improvement; a model's +cbaa runs cbaa's rounds with the model's log-probabilities as the bids
-(learned bids, cbaa's messages). greedy is always run: it is the baseline of DR vs greedy.
+local_auction, cbaa, oracle: the ladder, weakest to strongest; options as cbaa:rounds=3; also
+price_auction, a distributed price auction toward the oracle's assignment, options as
+price_auction:rounds=30,epsilon=0.1), a model zip written by sb3-swarm train, or a plain SB3
+zip as algo:path.zip; +pi adds policy improvement; a model's +cbaa runs cbaa's rounds with the
+model's log-probabilities as the bids (learned bids, cbaa's messages), its +price the price
+auction's 30 rounds with them (learned values, the auction's messages). greedy is always run:
+it is the baseline of DR vs greedy.
 
 examples:
   sb3-swarm evaluate --env N30-M5 --scenarios 20
   sb3-swarm evaluate --env N300-M10 --methods greedy local_auction oracle \\
       policies/lia_maddpg-N60-M10.zip+pi --out results/
   sb3-swarm evaluate --env N60-M10 --methods cbaa policies/lia_maddpg-N60-M10.zip+cbaa
+  sb3-swarm evaluate --env N60-M10 --methods price_auction policies/lia_maddpg-bids-N60-M10.zip+price
 """
 RENDER = """\
 Record one held-out episode of a method as a GIF or MP4: tasks are squares in their binding
@@ -186,7 +190,7 @@ def _add_render(sub) -> None:
     render.add_argument("--env-kwargs", nargs="*", metavar="KEY:VALUE", help=KWARGS_HELP)
     render.add_argument("--method", default="greedy",
                         help="a heuristic, a model zip or algo:path.zip (a model optionally "
-                             "+cbaa), optionally +pi")
+                             "+cbaa or +price), optionally +pi")
     render.add_argument("--seed", type=int, default=100_000, help="scenario seed")
     render.add_argument("--out", default="run.gif", help="file to write, .gif or .mp4")
     render.add_argument("--fps", type=float, default=10, help="frames (decision steps) per second")

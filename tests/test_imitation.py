@@ -12,7 +12,15 @@ from sb3_swarm.envs.layout import observation_size
 from sb3_swarm.envs.world import SwarmWorld
 from sb3_swarm.evaluation import evaluate_methods
 from sb3_swarm.heuristics import make_heuristic
-from sb3_swarm.imitation.dagger import ActorPolicy, DAggerConfig, bid_choices, collect, dagger, imitate
+from sb3_swarm.imitation.dagger import (
+    ActorPolicy,
+    DAggerConfig,
+    bid_choices,
+    collect,
+    contest_loss,
+    dagger,
+    imitate,
+)
 from sb3_swarm.storage.metadata import config_for_model
 
 
@@ -87,15 +95,16 @@ def test_imitation_beats_greedy_utility_where_coordination_matters():
     assert student.mean() > baseline + 0.03 and student.min() > baseline, (student, baseline)
 
 
-def test_bid_rounds_let_the_learned_bid_auction_drive_the_students_episodes():
+@pytest.mark.parametrize("protocol", ["cbaa", "price"])
+def test_bid_rounds_let_the_learned_bid_auction_drive_the_students_episodes(protocol):
     """With ``bid_rounds`` the student-driven episode is the one its learned-bid auction drives
-    (a hand-run loop of :func:`bid_choices`), not the one its argmax drives; labels stay the
-    teacher's."""
+    (a hand-run loop of :func:`bid_choices` with the protocol), not the one its argmax drives;
+    labels stay the teacher's."""
     model = LIA_MADDPG.load("policies/lia_maddpg-N60-M10.zip")
     config = config_for_model(model.swarm_metadata, make_config(n_robots=12, n_tasks=3))
     actor = model.policy.actor
     oracle = make_heuristic("oracle")
-    by_bids = collect(actor, oracle, config, 5, teacher_drives=False, bid_rounds=3)
+    by_bids = collect(actor, oracle, config, 5, teacher_drives=False, bid_rounds=3, bid_protocol=protocol)
     by_argmax = collect(actor, oracle, config, 5, teacher_drives=False)
     world = SwarmWorld(config)
     world.reset(5)
@@ -104,11 +113,36 @@ def test_bid_rounds_let_the_learned_bid_auction_drive_the_students_episodes():
     while not world.done:
         observations.append(world.observe().copy())
         labels.append(oracle.act(world, None))
-        world.step(bid_choices(actor, world, observations[-1], 3))
+        world.step(bid_choices(actor, world, observations[-1], 3, protocol=protocol))
     assert np.array_equal(by_bids.observations, np.stack(observations))
     assert np.array_equal(by_bids.labels, np.stack(labels))
     assert by_bids.observations.shape != by_argmax.observations.shape or not np.array_equal(
         by_bids.observations, by_argmax.observations)
+
+
+def test_contest_loss_asks_each_assignee_to_outbid_the_free_rivals_for_its_task():
+    """Two swarm steps of 3 robots, 3 task slots (the last padded): the term is the mean over
+    the free robots of -log softmax over the free robots of that step of their bids (row
+    log-softmax of the logits) on the robot's label; bound robots are not rivals."""
+    logits = th.tensor([[[2.0, 0.0, -float("inf")], [1.0, 1.5, -float("inf")], [9.0, 9.0, -float("inf")]],
+                        [[0.0, 3.0, -float("inf")], [0.5, 0.0, -float("inf")], [0.0, 0.0, -float("inf")]]])
+    free = th.tensor([[True, True, False], [True, True, True]])
+    labels = th.tensor([[0, 1, 0], [1, 0, 1]])
+    flat = logits[free].clone().requires_grad_(True)
+    loss = contest_loss(flat, free, labels)
+    bids = th.log_softmax(logits[..., :2], -1)
+    expected = []
+    for step, robot in free.nonzero().tolist():
+        rivals = bids[step][free[step]]
+        expected.append(-th.log_softmax(rivals[:, labels[step, robot]], 0)[free[step][:robot].sum()])
+    assert th.allclose(loss, th.stack(expected).mean())
+    loss.backward()
+    # the assignee of task 0 in step 0 (robot 0) gains by bidding more on it; its rival (robot 1,
+    # sent to task 1) gains the assignee's point by bidding less on task 0
+    assert flat.grad[0, 0] < 0 and flat.grad[1, 0] > 0
+    bound_changed = logits.clone()
+    bound_changed[0, 2] = th.tensor([-5.0, 7.0, -float("inf")])
+    assert th.allclose(contest_loss(bound_changed[free], free, labels), loss.detach())
 
 
 def test_set_actor_sees_neighbours_relative_to_each_task():
@@ -146,7 +180,9 @@ def test_imitate_trains_a_models_actor_and_its_target():
 
 
 @pytest.mark.parametrize("field,value", [("rounds", 0), ("episodes", -1), ("epochs", 1.5),
-                                         ("learning_rate", 0.0), ("bid_rounds", -1)])
+                                         ("learning_rate", 0.0), ("bid_rounds", -1),
+                                         ("contest_weight", -0.5), ("contest_weight", float("nan")),
+                                         ("bid_protocol", "vickrey")])
 def test_bad_dagger_settings_name_the_field(field, value):
     with pytest.raises(ValueError, match=field):
         DAggerConfig(**{field: value})

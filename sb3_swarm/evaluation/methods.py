@@ -18,7 +18,8 @@ from sb3_swarm.heuristics import (
     is_heuristic,
     make_heuristic,
 )
-from sb3_swarm.imitation.dagger import bid_choices
+from sb3_swarm.heuristics.price_auction import ROUNDS as PRICE_ROUNDS
+from sb3_swarm.imitation.dagger import BID_PROTOCOLS, bid_choices
 from sb3_swarm.storage.metadata import (
     ModelMismatchError,
     check_compatible,
@@ -29,6 +30,7 @@ from sb3_swarm.storage.metadata import (
 
 PI_SUFFIX = "+pi"
 BIDS_SUFFIX = "+cbaa"
+PRICE_SUFFIX = "+price"
 #: cbaa's rounds per step when a model bids in them (``ZIP+cbaa``): the ``cbaa`` rung's default.
 BID_ROUNDS = 10
 
@@ -36,7 +38,8 @@ BID_ROUNDS = 10
 def split_method(name: str) -> tuple[str, str]:
     """``(base, suffixes)`` of a method name: ``"m.zip+cbaa+pi"`` -> ``("m.zip", "+cbaa+pi")``."""
     base = name[: -len(PI_SUFFIX)] if name.endswith(PI_SUFFIX) else name
-    base = base[: -len(BIDS_SUFFIX)] if base.endswith(BIDS_SUFFIX) else base
+    for auction in (BIDS_SUFFIX, PRICE_SUFFIX):
+        base = base[: -len(auction)] if base.endswith(auction) else base
     return base, name[len(base):]
 
 
@@ -68,13 +71,17 @@ class ModelPolicy:
 
 
 class LearnedBidAuction:
-    """``ZIP+cbaa``: cbaa's bidding and consensus rounds with the model's bids.
+    """``ZIP+cbaa`` / ``ZIP+price``: an auction's rounds with the model's bids.
 
     Each free robot bids on every slot of task j its actor's log-probability of j (the
     log-softmax of its logits; a model imitating the oracle bids how likely the oracle is to
     send it there), the rounds settle which robot holds each slot, and a robot that wins
-    none takes the model's own choice. The messages are cbaa's (each of the ``alpha`` nearest
-    robots' winning bids and winners over all slots, per round); only the bids are learned.
+    none takes the model's own choice. The messages are the protocol's, hand-written (each
+    of the ``alpha`` nearest robots' lists over all slots, per round); only the bids are
+    learned. ``"cbaa"``: cbaa's winning bids and winners (the best pair first); ``"price"``:
+    the price auction's prices and holders
+    (:func:`~sb3_swarm.heuristics.price_auction.price_auction_choices`, toward the assignment
+    of the largest total log-probability).
 
     Parameters
     ----------
@@ -82,25 +89,32 @@ class LearnedBidAuction:
         A model whose policy has a :class:`SwarmActor` ``actor`` (LIA_MADDPG, MADDPG,
         LIA_MAPPO, MAPPO).
     rounds
-        Bidding-and-consensus rounds per step.
+        Bidding-and-consensus rounds per step (``None``: the protocol's default, 10 for
+        cbaa, 30 for the price auction).
+    protocol
+        ``"cbaa"`` or ``"price"``.
     """
 
     needs_obs = True
 
-    def __init__(self, base: ModelPolicy, rounds: int = BID_ROUNDS) -> None:
+    def __init__(self, base: ModelPolicy, rounds: int | None = None, protocol: str = "cbaa") -> None:
+        suffix = {"cbaa": BIDS_SUFFIX, "price": PRICE_SUFFIX}.get(protocol)
+        if suffix is None:
+            raise ValueError(f"protocol={protocol!r}: must be one of {BID_PROTOCOLS}")
         actor = getattr(getattr(base.model, "policy", None), "actor", None)
         if not isinstance(actor, SwarmActor):
-            raise ValueError(f"{BIDS_SUFFIX} needs a model with per-task logits (a SwarmActor: "
+            raise ValueError(f"{suffix} needs a model with per-task logits (a SwarmActor: "
                              f"lia_maddpg, maddpg, lia_mappo, mappo); {type(base.model).__name__} "
                              "has none")
-        self.base, self.actor, self.rounds = base, actor, rounds
+        self.base, self.actor, self.protocol = base, actor, protocol
+        self.rounds = rounds or (BID_ROUNDS if protocol == "cbaa" else PRICE_ROUNDS)
         self.reward_mode = base.reward_mode
 
     def reset(self, seed: int) -> None:
         self.base.reset(seed)
 
     def act(self, world: SwarmWorld, obs: np.ndarray | None) -> np.ndarray:
-        return bid_choices(self.actor, world, obs, self.rounds, self.base.model.device)
+        return bid_choices(self.actor, world, obs, self.rounds, self.base.model.device, self.protocol)
 
 
 def saved_policy_module(path: str) -> str | None:
@@ -162,21 +176,22 @@ def load_model_policy(spec: str, config: SwarmConfig) -> tuple[ModelPolicy, Swar
 
 def resolve_method(name: str, config: SwarmConfig):
     """``(policy, config)`` for a method name: a heuristic or a model path, with an optional
-    ``+pi``; a model path also with ``+cbaa`` before it (:class:`LearnedBidAuction`)."""
+    ``+pi``; a model path also with ``+cbaa`` or ``+price`` before it (:class:`LearnedBidAuction`)."""
     if not isinstance(name, str) or not name:
         raise ValueError(f"invalid method {name!r}")
     base_name, suffixes = split_method(name)
-    if is_heuristic(base_name) and BIDS_SUFFIX not in suffixes:
+    auction = next((suffix for suffix in (BIDS_SUFFIX, PRICE_SUFFIX) if suffix in suffixes), None)
+    if is_heuristic(base_name) and auction is None:
         policy, run_config = make_heuristic(base_name), config
     elif base_name.endswith(".zip") or Path(base_name.rpartition(":")[2]).suffix == ".zip":
         policy, run_config = load_model_policy(base_name, config)
     else:
         raise ValueError(f"unknown method {name!r}: use one of {list(HEURISTICS)} (options as "
                          f"cbaa:rounds=3), a model "
-                         f"path (.zip, or algo:path.zip), optionally with '{BIDS_SUFFIX}' (a "
-                         f"model only) and then '{PI_SUFFIX}'")
-    if BIDS_SUFFIX in suffixes:
-        policy = LearnedBidAuction(policy)
+                         f"path (.zip, or algo:path.zip), optionally with '{BIDS_SUFFIX}' or "
+                         f"'{PRICE_SUFFIX}' (a model only) and then '{PI_SUFFIX}'")
+    if auction is not None:
+        policy = LearnedBidAuction(policy, protocol="cbaa" if auction == BIDS_SUFFIX else "price")
     if suffixes.endswith(PI_SUFFIX):
         policy = PolicyImprovement(policy)
     return policy, run_config

@@ -32,6 +32,7 @@ of scenarios in which it beats greedy (ties count half). bound: share of robots 
 end. overfull: robots per scenario that bound to an already full task (unpaid). utility: U,
 the robots' task rewards minus their travel / L. +pi: with policy improvement (Alg. 2).
 +cbaa: the model's log-probabilities as bids in cbaa's rounds (learned bids, cbaa's messages).
++price: the same bids as values in the price auction's rounds (price_auction's messages).
 """
 
 
@@ -56,8 +57,8 @@ def method_order(methods: Sequence[str]) -> list[str]:
 def short_names(methods: Sequence[str]) -> dict[str, str]:
     """A short row label per method: a model path becomes its file name without ``.zip``
     (with its folders where two models would read the same, and for the files ``sb3-swarm
-    train`` names after the run, ``ALGO/ENV_ID/best_model`` and ``ALGO/ENV_ID/ENV``), ``+cbaa``
-    and ``+pi`` kept."""
+    train`` names after the run, ``ALGO/ENV_ID/best_model`` and ``ALGO/ENV_ID/ENV``), ``+cbaa``,
+    ``+price`` and ``+pi`` kept."""
     models = {}
     for method in methods:
         base, suffixes = split_method(method)

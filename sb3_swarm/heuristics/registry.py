@@ -10,6 +10,7 @@ from typing import Any
 
 from sb3_swarm.heuristics.auction import CBAAPolicy, LocalAuctionPolicy
 from sb3_swarm.heuristics.policies import GreedyPolicy, OraclePolicy, RandomPolicy
+from sb3_swarm.heuristics.price_auction import PriceAuctionPolicy
 
 LADDER = ("random", "greedy", "greedy_utility", "local_auction", "cbaa", "oracle")
 
@@ -20,6 +21,7 @@ HEURISTIC_FACTORIES: dict[str, tuple[Callable[..., Any], dict[str, type]]] = {
     "greedy_utility": (lambda: GreedyPolicy("utility"), {}),
     "local_auction": (LocalAuctionPolicy, {}),
     "cbaa": (CBAAPolicy, {"rounds": int}),
+    "price_auction": (PriceAuctionPolicy, {"rounds": int, "epsilon": float}),
     "oracle": (OraclePolicy, {}),
 }
 HEURISTICS = tuple(HEURISTIC_FACTORIES)

@@ -21,40 +21,56 @@ import numpy as np
 import torch as th
 from torch import nn
 
+from sb3_swarm.common.torch_layers import MASKED_LOGIT
 from sb3_swarm.envs.config import SwarmConfig
 from sb3_swarm.envs.world import SwarmWorld
 from sb3_swarm.heuristics import cbaa_choices, make_heuristic
+from sb3_swarm.heuristics.price_auction import price_auction_choices
+
+BID_PROTOCOLS = ("cbaa", "price")
 
 TRAINING_SEED_BASE = 10_000  # DAgger episodes draw seeds 10_000 + ..., below validation's 90_000
 
 
-def bid_choices(actor: nn.Module, world: SwarmWorld, obs: np.ndarray, rounds: int,
-                device: th.device | str = "cpu") -> np.ndarray:
-    """(N,) the learned-bid auction (``ZIP+cbaa``): cbaa's ``rounds`` of bidding and consensus
-    in which each free robot bids on every slot of task j the actor's log-probability of j
-    (the actor on ``device``); a robot that wins no slot takes the actor's argmax."""
+def learned_bids(actor: nn.Module, obs: np.ndarray, n_tasks: int,
+                 device: th.device | str = "cpu") -> np.ndarray:
+    """(N, n_tasks) each robot's bids of the learned-bid auctions: the log-softmax of the
+    actor's logits over the tasks (the actor on ``device``)."""
     with th.no_grad():
         logits = actor.logits(th.as_tensor(obs, dtype=th.float32, device=device))
-        bids = th.log_softmax(logits[:, : world.n_tasks], -1).cpu().numpy()
+        return th.log_softmax(logits[:, :n_tasks], -1).cpu().numpy()
+
+
+def bid_choices(actor: nn.Module, world: SwarmWorld, obs: np.ndarray, rounds: int,
+                device: th.device | str = "cpu", protocol: str = "cbaa") -> np.ndarray:
+    """(N,) the learned-bid auction: ``rounds`` of bidding and consensus in which each free
+    robot bids on every slot of task j the actor's log-probability of j (:func:`learned_bids`);
+    a robot that wins no slot takes the actor's argmax. ``protocol``: cbaa's rounds
+    (``ZIP+cbaa``) or the price auction's (``"price"``, ``ZIP+price``)."""
+    bids = learned_bids(actor, obs, world.n_tasks, device)
+    if protocol == "price":
+        return price_auction_choices(world, bids, bids.argmax(-1), rounds)
     return cbaa_choices(world, bids, bids.argmax(-1), rounds)
 
 
 class ActorPolicy:
     """A student actor as a :class:`~sb3_swarm.heuristics.SwarmPolicy`: argmax of its logits,
-    or with ``bid_rounds`` > 0 its learned-bid auction (:func:`bid_choices`)."""
+    or with ``bid_rounds`` > 0 its learned-bid auction of ``bid_protocol`` (:func:`bid_choices`)."""
 
     needs_obs = True
     reward_mode = "utility"
 
-    def __init__(self, actor: nn.Module, bid_rounds: int = 0) -> None:
-        self.actor, self.bid_rounds = actor, bid_rounds
+    def __init__(self, actor: nn.Module, bid_rounds: int = 0, bid_protocol: str = "cbaa") -> None:
+        if bid_protocol not in BID_PROTOCOLS:
+            raise ValueError(f"bid_protocol={bid_protocol!r}: must be one of {BID_PROTOCOLS}")
+        self.actor, self.bid_rounds, self.bid_protocol = actor, bid_rounds, bid_protocol
 
     def reset(self, seed: int) -> None:
         pass
 
     def act(self, world: SwarmWorld, obs: np.ndarray | None) -> np.ndarray:
         if self.bid_rounds:
-            return bid_choices(self.actor, world, obs, self.bid_rounds)
+            return bid_choices(self.actor, world, obs, self.bid_rounds, protocol=self.bid_protocol)
         with th.no_grad():
             logits = self.actor.logits(th.as_tensor(obs))
         choices = logits.argmax(-1).numpy()
@@ -82,6 +98,13 @@ class DAggerConfig:
         0: the student's argmax drives rounds 1+; K > 0: its learned-bid auction with K rounds
         (:func:`bid_choices`) drives them, so that a student meant to run as ``ZIP+cbaa`` learns
         on the states that auction visits.
+    bid_protocol
+        The auction of ``bid_rounds``: ``"cbaa"`` (``ZIP+cbaa``) or ``"price"`` (``ZIP+price``).
+    contest_weight
+        Weight of the slot-contest term (:func:`contest_loss`): for every task, cross-entropy
+        over the free robots of a swarm step of their bids on it, the teacher's assignees as
+        targets, so that bids compare across robots as the auction compares them (0: off;
+        > 0 trains on whole swarm steps).
     """
 
     rounds: int = 3
@@ -91,6 +114,8 @@ class DAggerConfig:
     learning_rate: float = 1e-3
     max_samples: int = 400_000
     bid_rounds: int = 0
+    bid_protocol: str = "cbaa"
+    contest_weight: float = 0.0
 
     def __post_init__(self) -> None:
         for name in ("rounds", "episodes", "epochs", "batch_size", "max_samples", "bid_rounds"):
@@ -99,6 +124,11 @@ class DAggerConfig:
                 raise ValueError(f"DAggerConfig.{name}={value!r}: must be an integer >= {least}")
         if not self.learning_rate > 0:
             raise ValueError(f"DAggerConfig.learning_rate={self.learning_rate!r}: must be > 0")
+        if self.bid_protocol not in BID_PROTOCOLS:
+            raise ValueError(f"DAggerConfig.bid_protocol={self.bid_protocol!r}: must be one of "
+                             f"{BID_PROTOCOLS}")
+        if isinstance(self.contest_weight, bool) or not self.contest_weight >= 0:
+            raise ValueError(f"DAggerConfig.contest_weight={self.contest_weight!r}: must be >= 0")
 
 
 @dataclass
@@ -126,14 +156,14 @@ class SwarmSteps:
 
 
 def collect(actor: nn.Module, teacher, config: SwarmConfig, seed: int,
-            teacher_drives: bool, bid_rounds: int = 0) -> SwarmSteps:
+            teacher_drives: bool, bid_rounds: int = 0, bid_protocol: str = "cbaa") -> SwarmSteps:
     """One episode: every robot's observations and the teacher's choices, world step by step;
     driven by the teacher or by the student (its argmax, or its learned-bid auction with
     ``bid_rounds`` > 0)."""
     world = SwarmWorld(config)
     world.reset(seed)
     teacher.reset(seed)
-    student = ActorPolicy(actor, bid_rounds)
+    student = ActorPolicy(actor, bid_rounds, bid_protocol)
     observations, labels, free = [], [], []
     while not world.done:
         obs = world.observe()
@@ -198,10 +228,24 @@ def swarm_batches(episodes: Sequence[SwarmSteps], batch_size: int,
     return [batches[i] for i in rng.permutation(len(batches))]
 
 
+def contest_loss(logits: th.Tensor, free: th.Tensor, labels: th.Tensor) -> th.Tensor:
+    """The slot-contest term of :class:`DAggerConfig`: each free robot's bids (log-softmax of
+    its ``logits`` (F, T), the free robots' of ``free`` (B, N)), and for every robot the
+    cross-entropy, over the free robots of its swarm step, of the bids on its label's task
+    (``labels`` (B, N)): the teacher's assignee of a task should outbid its rivals for it."""
+    bids = th.log_softmax(logits, -1)
+    bids = bids.masked_fill(~th.isfinite(bids), MASKED_LOGIT)
+    table = bids.new_full((*free.shape, bids.shape[-1]), MASKED_LOGIT)
+    table = table.index_put(free.nonzero(as_tuple=True), bids)
+    contest = th.log_softmax(table, dim=1)  # over the robots of each swarm step
+    return -contest[free].gather(-1, labels[free][:, None]).mean()
+
+
 def fit_swarms(actor: nn.Module, episodes: Sequence[SwarmSteps], settings: DAggerConfig,
                optimizer: th.optim.Optimizer, rng: np.random.Generator) -> float:
-    """:func:`fit` for an actor that needs whole swarms: minibatches of whole swarm steps
-    (:func:`swarm_batches`), the actor run on every robot, cross-entropy over the free ones."""
+    """:func:`fit` on whole swarm steps (an actor that needs them, or the slot-contest term):
+    minibatches of swarm steps (:func:`swarm_batches`), the actor run on every robot,
+    cross-entropy over the free ones (plus ``contest_weight`` times :func:`contest_loss`)."""
 
     def epoch_losses() -> Iterator[th.Tensor]:
         for batch in swarm_batches(episodes, settings.batch_size, rng):
@@ -210,7 +254,11 @@ def fit_swarms(actor: nn.Module, episodes: Sequence[SwarmSteps], settings: DAgge
                 continue
             obs = th.as_tensor(np.stack([episodes[e].observations[s] for e, s in batch]))
             labels = th.as_tensor(np.stack([episodes[e].labels[s] for e, s in batch]), dtype=th.long)
-            yield nn.functional.cross_entropy(actor.logits(obs, where=free), labels[free])
+            logits = actor.logits(obs, where=free)
+            loss = nn.functional.cross_entropy(logits, labels[free])
+            if settings.contest_weight:
+                loss = loss + settings.contest_weight * contest_loss(logits, free, labels)
+            yield loss
 
     return descend(actor, epoch_losses, settings.epochs, optimizer)
 
@@ -276,8 +324,8 @@ def dagger(actor: nn.Module, configs: Sequence[SwarmConfig], teacher: str = "ora
     teacher_policy = make_heuristic(teacher)
     optimizer = th.optim.Adam(actor.parameters(), lr=settings.learning_rate)
     rng = np.random.default_rng([seed, 7])
-    whole_swarms = getattr(actor, "needs_whole_swarm", False)
-    episodes: list[SwarmSteps] = []  # an actor that needs whole swarms: whole steps
+    whole_swarms = getattr(actor, "needs_whole_swarm", False) or settings.contest_weight > 0
+    episodes: list[SwarmSteps] = []  # whole swarm steps (see fit_swarms)
     data_obs: list[np.ndarray] = []  # other actors: the free robots' rows only
     data_labels: list[np.ndarray] = []
     history = []
@@ -288,7 +336,8 @@ def dagger(actor: nn.Module, configs: Sequence[SwarmConfig], teacher: str = "ora
             config = configs[episode % len(configs)]
             episode_seed = TRAINING_SEED_BASE + 1000 * seed + settings.episodes * round_index + episode
             steps = collect(actor, teacher_policy, config, episode_seed,
-                            teacher_drives=round_index == 0, bid_rounds=settings.bid_rounds)
+                            teacher_drives=round_index == 0, bid_rounds=settings.bid_rounds,
+                            bid_protocol=settings.bid_protocol)
             if whole_swarms:
                 episodes.append(steps)
             else:
