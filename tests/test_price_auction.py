@@ -10,8 +10,13 @@ from sb3_swarm.envs import make_config
 from sb3_swarm.envs.world import SwarmWorld
 from sb3_swarm.evaluation import evaluate_methods, resolve_method
 from sb3_swarm.evaluation.methods import LearnedBidAuction, ModelPolicy
-from sb3_swarm.heuristics import cbaa_choices, greedy_scores, make_heuristic
-from sb3_swarm.heuristics.price_auction import PriceAuctionPolicy, price_auction_choices
+from sb3_swarm.heuristics import (
+    PriceAuctionPolicy,
+    cbaa_choices,
+    greedy_scores,
+    make_heuristic,
+    price_auction_choices,
+)
 from tests.test_learned_bids import FixedLogits, two_robots_one_contested_task
 
 

@@ -16,11 +16,12 @@ from sb3_swarm.heuristics.policies import (
     deviation_probability,
     greedy_scores,
 )
+from sb3_swarm.heuristics.price_auction import PriceAuctionPolicy, price_auction_choices
 from sb3_swarm.heuristics.registry import HEURISTICS, LADDER, is_heuristic, make_heuristic
 
 __all__ = [
     "CBAAPolicy", "GreedyPolicy", "HEURISTICS", "LADDER", "LocalAuctionPolicy", "OraclePolicy",
-    "PolicyImprovement", "RandomPolicy", "SwarmPolicy", "cbaa_choices", "deviation_probability",
-    "greedy_scores",
-    "is_heuristic", "least_travel", "local_auction_choices", "make_heuristic", "utility_bound",
+    "PolicyImprovement", "PriceAuctionPolicy", "RandomPolicy", "SwarmPolicy", "cbaa_choices",
+    "deviation_probability", "greedy_scores", "is_heuristic", "least_travel",
+    "local_auction_choices", "make_heuristic", "price_auction_choices", "utility_bound",
 ]

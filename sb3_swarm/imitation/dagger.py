@@ -24,8 +24,7 @@ from torch import nn
 from sb3_swarm.common.torch_layers import MASKED_LOGIT
 from sb3_swarm.envs.config import SwarmConfig
 from sb3_swarm.envs.world import SwarmWorld
-from sb3_swarm.heuristics import cbaa_choices, make_heuristic
-from sb3_swarm.heuristics.price_auction import price_auction_choices
+from sb3_swarm.heuristics import cbaa_choices, make_heuristic, price_auction_choices
 
 BID_PROTOCOLS = ("cbaa", "price")
 
