@@ -21,20 +21,48 @@ import argparse
 import os
 import time
 
+import numpy as np
 import torch
 from ladder import states  # benchmarks/ladder.py: worlds part-way through greedy_utility episodes
 from messages import cbaa_floats, median_ms, wins  # benchmarks/messages.py
+from scipy.optimize import linear_sum_assignment
 
 from sb3_swarm.envs import make_config
 from sb3_swarm.evaluation import evaluate_methods
 from sb3_swarm.evaluation.methods import LearnedBidAuction, load_model_policy
 from sb3_swarm.heuristics import make_heuristic
+from sb3_swarm.heuristics.policies import keep_bound_targets
+from sb3_swarm.imitation.dagger import learned_bids
+
+
+class ExactAssignment:
+    """The limit of the price auction on the model's bids, centralized: the exact assignment of
+    the free robots to the slots on their log-probabilities (the oracle's solver on the bids)."""
+
+    needs_obs = True
+    reward_mode = "utility"
+
+    def __init__(self, model) -> None:
+        self.actor = model.model.policy.actor
+
+    def reset(self, seed: int) -> None:
+        pass
+
+    def act(self, world, obs):
+        bids = learned_bids(self.actor, obs, world.n_tasks)
+        choices = bids.argmax(-1)
+        free = np.flatnonzero(~world.robot_bound)
+        slots = np.repeat(np.arange(world.n_tasks), np.maximum(world.capacity - world.task_bound, 0))
+        if free.size and slots.size:
+            rows, cols = linear_sum_assignment(bids[free][:, slots], maximize=True)
+            choices[free[rows]] = slots[cols]
+        return keep_bound_targets(world, choices)
 
 
 def by_rounds(path: str, scale: str, rounds: list[int], scenarios: int) -> None:
     config = make_config(preset=scale)
     model, run_config = load_model_policy(path, config)
-    methods = [("model", model)]
+    methods = [("model", model), ("exact", ExactAssignment(model)), "oracle"]
     for r in rounds:
         methods += [(f"cbaa:{r}", make_heuristic(f"cbaa:rounds={r}")),
                     (f"bids:{r}", LearnedBidAuction(model, rounds=r)),
@@ -45,7 +73,8 @@ def by_rounds(path: str, scale: str, rounds: list[int], scenarios: int) -> None:
     natu = {row["method"]: row["natu_mean"] for row in summary}
     n, m = config.n_robots, config.n_tasks
     print(f"{scale}, {scenarios} held-out scenarios, {time.perf_counter() - start:.0f} s, load "
-          f"{os.getloadavg()[0]:.1f}; the model alone: {natu['model']:.3f}\n")
+          f"{os.getloadavg()[0]:.1f}; the model alone: {natu['model']:.3f}; the exact assignment "
+          f"on its bids (centralized): {natu['exact']:.3f}; the oracle: {natu['oracle']:.3f}\n")
     print("| rounds | floats a robot sends per step | cbaa | learned bids in cbaa (wins vs cbaa) | "
           "price_auction (wins vs cbaa) | learned bids in the price auction (wins vs cbaa) |\n"
           "|---|---|---|---|---|---|")
