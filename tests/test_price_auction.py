@@ -123,3 +123,15 @@ def test_price_suffix_needs_a_model():
         resolve_method("price_auction+price", make_config(preset="N30-M5"))
     assert isinstance(resolve_method("price_auction", make_config(preset="N30-M5"))[0],
                       PriceAuctionPolicy)
+
+
+def test_the_bid_trained_zips_bids_gain_more_in_the_price_auction_than_in_cbaa():
+    """Behaviour, not timing: the shipped bid-trained zip on 5 validation scenarios at N30-M5
+    (seeds 90000+), +price (30 rounds) against +cbaa (10 rounds): 0.832 against 0.791 on an AMD
+    EPYC with its AVX2 kernels and with ATEN_CPU_CAPABILITY=default alike (30 scenarios: 0.825
+    against 0.799; 100 held-out: 0.823 against 0.795, winning 84 % of them)."""
+    zip_path = "policies/lia_maddpg-bids-N60-M10.zip"
+    _, summary = evaluate_methods([f"{zip_path}+price", f"{zip_path}+cbaa"], make_config(preset="N30-M5"),
+                                  n_scenarios=5, first_seed=90_000)
+    natu = {row["method"]: row["natu_mean"] for row in summary}
+    assert natu[f"{zip_path}+price"] > natu[f"{zip_path}+cbaa"] + 0.02, natu
