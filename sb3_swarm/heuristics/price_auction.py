@@ -17,13 +17,13 @@ ROUNDS = 30
 
 
 def price_auction_slots(world: SwarmWorld, slot_task: np.ndarray, values: np.ndarray,
-                        increments: np.ndarray) -> np.ndarray:
-    """(N,) the slot each free robot believes it holds after the rounds, -1 for none.
+                        rounds: int, increment: float) -> np.ndarray:
+    """(N,) the slot each free robot believes it holds after ``rounds`` rounds, -1 for none.
 
-    ``values`` (N, tasks of ``slot_task``): robot i's value of any slot of task j; one round
-    per entry of ``increments`` (> 0). A round is (1) bidding: every free robot that holds no
-    slot takes the slot of the best value net of its believed price and raises that price by
-    its margin over the second best plus the round's increment; (2) consensus: each robot
+    ``values`` (N, tasks of ``slot_task``): robot i's value of any slot of task j. A round is
+    (1) bidding: every free robot that holds no slot takes the slot of the best value net of
+    its believed price and raises that price by its margin over the second best plus
+    ``increment`` (> 0); (2) consensus: each robot
     keeps, slot by slot, the highest price among its own list and its ``alpha`` nearest
     robots' (ties to the higher bidder index, as in the paper) and drops its slot if another
     robot now holds it.
@@ -39,8 +39,8 @@ def price_auction_slots(world: SwarmWorld, slot_task: np.ndarray, values: np.nda
     held = np.full(n, -1, dtype=np.int64)
     # identical slots of one task at one price: each robot prefers its own one of them (by far
     # less than an increment), so that several bidders for a task spread over its slots at once
-    spread_ties = ((rows[:, None] * 7919 + np.arange(s) * 104729) % 997) * (1e-6 * min(increments))
-    for increment in increments:
+    spread_ties = ((rows[:, None] * 7919 + np.arange(s) * 104729) % 997) * (1e-6 * increment)
+    for _ in range(rounds):
         bidders = np.flatnonzero(free & (held < 0))
         if bidders.size:
             net = slot_values[bidders] - price[bidders]
@@ -79,7 +79,7 @@ def price_auction_choices(world: SwarmWorld, values: np.ndarray, fallback: np.nd
     surplus = max(int(free.sum()) - int(room.sum()), 0)
     slot_task = np.repeat(np.arange(m + 1), np.r_[room, surplus])
     values = np.c_[values, np.full(n, values[free].min() - spread)]
-    held = price_auction_slots(world, slot_task, values, np.full(rounds, epsilon * spread))
+    held = price_auction_slots(world, slot_task, values, rounds, epsilon * spread)
     task = slot_task[np.maximum(held, 0)]
     choices = np.where(free & (held >= 0) & (task != m), task, fallback)
     return keep_bound_targets(world, choices)
