@@ -70,7 +70,7 @@ def main() -> None:
         model.policy.actor.net.out.weight.mul_(a.logit_scale)
         model.policy.actor.net.out.bias.mul_(a.logit_scale)
     model.num_timesteps = 0
-    config = make_config(preset=a.preset, reward_mode="utility", phi3=0.0,
+    config = make_config(preset=a.preset, reward_mode="utility", phi3=0.0, max_tasks=10,
                          action_type=type(model).action_type)
 
     def validate() -> float:
