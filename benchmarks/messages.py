@@ -8,7 +8,8 @@
 ``--train`` builds each model as ``zoo_configs/lia_maddpg_comm.yml`` does (its N60-M10 entry:
 policy, env and imitation scales) with ``comm_rounds`` set to K (and ``--width``,
 ``--scope``) and a DAgger budget of its own, the same for every K, and saves
-``OUT/comm-K<K>-w<width>-<scope>.zip``. For each model (a LIA_MADDPG zip with
+``OUT/comm-K<K>-w<width>-<scope>.zip`` (``--teacher H``: DAgger from the heuristic H instead of
+the oracle, saved as ``...-<scope>-H.zip``). For each model (a LIA_MADDPG zip with
 ``actor_arch="comm"``, labelled ``LABEL:PATH``):
 
 - NATU on held-out scenarios (seeds 100000+) at each scale (and ``+pi`` with ``--pi``), beside
@@ -46,8 +47,10 @@ CBAA_ROUNDS = 10
 RECIPE = "zoo_configs/lia_maddpg_comm.yml"
 
 
-def train(rounds: list[int], width: int, scope: str, budget: dict[str, int], out: str) -> None:
-    """One DAgger run of the recipe per K in ``rounds``, ``budget`` its rounds / episodes / epochs."""
+def train(rounds: list[int], width: int, scope: str, budget: dict[str, int], out: str,
+          teacher: str | None = None) -> None:
+    """One DAgger run of the recipe per K in ``rounds``, ``budget`` its rounds / episodes / epochs
+    (``teacher``: a heuristic of :func:`make_heuristic` in place of the recipe's oracle)."""
     entry = yaml.safe_load(open(RECIPE))["N60-M10"]
     os.makedirs(out, exist_ok=True)
     for k in rounds:
@@ -55,10 +58,11 @@ def train(rounds: list[int], width: int, scope: str, budget: dict[str, int], out
                          "message_scope": scope}
         env = make_swarm_vec_env(preset="N60-M10", seed=0, **entry["env_kwargs"])
         model = LIA_MADDPG(entry["policy"], env, seed=0, policy_kwargs=policy_kwargs)
-        settings = {**entry["imitation"], **budget}
+        settings = {**entry["imitation"], **budget, **({"teacher": teacher} if teacher else {})}
         start = time.perf_counter()
         history = imitate(model, seed=0, **settings)
-        path = os.path.join(out, f"comm-K{k}-w{width}-{scope}.zip")
+        taught = f"-{teacher.split(':')[0]}" if teacher else ""
+        path = os.path.join(out, f"comm-K{k}-w{width}-{scope}{taught}.zip")
         model.save(path)
         print(f"{path}: {history[-1]['samples']} samples, loss {history[-1]['loss']:.3f}, "
               f"{time.perf_counter() - start:.0f} s, load {os.getloadavg()[0]:.1f}", flush=True)
@@ -148,6 +152,7 @@ def main() -> None:
     parser.add_argument("--dagger-rounds", type=int, default=3)
     parser.add_argument("--episodes", type=int, default=8)
     parser.add_argument("--epochs", type=int, default=2)
+    parser.add_argument("--teacher", default=None, help="DAgger teacher (default: the recipe's oracle)")
     parser.add_argument("--out", default="runs/messages")
     parser.add_argument("--scales", nargs="+", default=["N30-M5", "N60-M10", "N100-M8", "N300-M10"])
     parser.add_argument("--scenarios", type=int, default=30)
@@ -159,7 +164,7 @@ def main() -> None:
     torch.set_num_threads(1)
     if args.train:
         budget = {"rounds": args.dagger_rounds, "episodes": args.episodes, "epochs": args.epochs}
-        train(args.train, args.width, args.scope, budget, args.out)
+        train(args.train, args.width, args.scope, budget, args.out, args.teacher)
     models = dict(spec.split(":", 1) for spec in args.models)
     if not models:
         return
