@@ -20,7 +20,7 @@ def test_quickstart_writes_summary_plot_and_gif(tmp_path, capsys):
     summary = (out / "summary.md").read_text()
     rows = [line.split(" | ")[0].lstrip("| ") for line in summary.splitlines()
             if line.startswith("| ") and not line.startswith("| method")]
-    assert rows == [*LADDER, "lia_maddpg", "lia_maddpg+pi"]
+    assert rows == [*LADDER, "lia_maddpg", "lia_maddpg+pi", "lia_maddpg+price"]
     assert "judged against local_auction first" in summary and "NATC:" in summary
     assert "nan" not in summary
     assert "300 timesteps" in summary and "seed 100000" in summary

@@ -3,8 +3,9 @@
 It trains LIA_MADDPG on N30-M5 through the rl_zoo3 launcher (:mod:`sb3_swarm.train`: DAgger
 imitation of the oracle, then RL fine-tuning, with validation NATU against greedy and
 local_auction every few thousand timesteps and ``best_model.zip`` by NATU), evaluates the
-best model with and without policy improvement (``+pi``) against the heuristic ladder on
-held-out scenarios (seeds from 100000), and writes into ``--out``:
+best model with and without policy improvement (``+pi``) and as the bids of the price auction
+(``+price``) against the heuristic ladder on held-out scenarios (seeds from 100000), and writes
+into ``--out``:
 ``summary.md`` (the table, its legend, the budget, the wall-clock, how to reproduce),
 ``summary.csv``, ``scenarios.csv``, ``learning_curve.png``, ``episode.gif``, ``logs/`` (the
 launcher's run folder) and ``tb/`` (tensorboard). :data:`DESCRIPTION` is its ``--help``.
@@ -68,7 +69,8 @@ recommended recipe (the N30-M5 entry of zoo_configs/lia_maddpg_dagger.yml, embed
 to OUT/hyperparams.yml): DAgger imitation of the centralized oracle, then RL fine-tuning with
 a difference reward and a KL term to the imitation policy, validated every few thousand
 timesteps against greedy and local_auction; evaluate its best model with and without policy
-improvement (+pi) against the heuristics random, greedy, greedy_utility, local_auction, cbaa
+improvement (+pi) and with its log-probabilities as the bids of a price auction between
+neighbours (+price) against the heuristics random, greedy, greedy_utility, local_auction, cbaa
 and oracle on held-out scenarios; write into OUT: summary.md (the table with its legend, the
 budget, the time and how to reproduce it), summary.csv, scenarios.csv, learning_curve.png,
 episode.gif, logs/ (the models) and tb/ (tensorboard). Progress shows throughout: bars on a
@@ -81,7 +83,9 @@ greedy_utility (each robot for itself); local_auction (a robot leaves a task to 
 robots it sees heading there: no communication, the information a learned policy has);
 cbaa (a consensus auction with messages between neighbours); oracle (a central planner
 that sees everything: a reference, out of the DR contest). A learned decentralized method is
-judged against local_auction first: it has the same information.
+judged against local_auction first: it has the same information; with `+price` its robots
+exchange the messages of a price auction between neighbours (30 rounds: three times the floats
+of cbaa's 10), so `lia_maddpg+price` is judged against cbaa.
 """
 
 
@@ -243,7 +247,8 @@ def quickstart(out: str | Path = "runs/quickstart", timesteps: int | None = None
   ({timesteps // 30} swarm steps x 30 robots), seed {seed}, {train_seconds:.0f} s in all, with the
   recommended recipe (`hyperparams.yml`: the N30-M5 entry of `zoo_configs/lia_maddpg_dagger.yml`).
 - Evaluated: {chosen},
-  with and without policy improvement (`+pi`), against the heuristics.
+  with and without policy improvement (`+pi`) and as the bids of the price auction
+  (`+price`), against the heuristics.
 - Held-out test: {evaluated["title"].split(": ", 1)[1]}, {evaluated["seconds"]:.0f} s.
   All in all {total_seconds:.0f} s.
 
@@ -278,7 +283,7 @@ def _imitation_line(hyperparams: dict[str, Any], natu: float | None) -> str:
 
 
 def _evaluate(model_path: Path, scenarios: int, out: Path) -> dict[str, Any]:
-    """The model with and without ``+pi`` against the ladder on the held-out scenarios."""
+    """The model, its ``+pi`` and its ``+price`` against the ladder on the held-out scenarios."""
     from sb3_swarm.envs.config import make_config
     from sb3_swarm.evaluation import evaluate_methods, markdown_table, resolve_method, write_results
     from sb3_swarm.heuristics import LADDER
@@ -289,7 +294,8 @@ def _evaluate(model_path: Path, scenarios: int, out: Path) -> dict[str, Any]:
     start = time.perf_counter()
     config = make_config(preset=ENV, **HYPERPARAMS["env_kwargs"])
     methods = [("lia_maddpg", resolve_method(str(model_path), config)[0]),
-               ("lia_maddpg+pi", resolve_method(f"{model_path}+pi", config)[0]), *LADDER]
+               ("lia_maddpg+pi", resolve_method(f"{model_path}+pi", config)[0]),
+               ("lia_maddpg+price", resolve_method(f"{model_path}+price", config)[0]), *LADDER]
     rows, summary = evaluate_methods(methods, config, n_scenarios=scenarios,
                                      first_seed=HELD_OUT_FIRST_SEED, progress=True)
     title = f"{ENV}: {scenarios} held-out scenarios from seed {HELD_OUT_FIRST_SEED}"
