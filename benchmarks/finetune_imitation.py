@@ -2,7 +2,7 @@
 timesteps (benchmarks/RESULTS.md "RL fine-tuning after imitation").
 
 python benchmarks/finetune_imitation.py ZIP OUT.json [--teacher-kl K --decay D --mode utility|difference
-    --critic-only C --actor-lr LR --total T --every E --seed S]
+    --critic-only C --actor-lr LR --total T --every E --seed S --preset P --n-steps K --epsilon E]
 python benchmarks/finetune_imitation.py ZIP OUT.json --algo lia_mappo [--mode difference
     --critic-only C --actor-lr LR --clip-range R --epochs E --total T --every E --seed S]
 
@@ -29,8 +29,8 @@ def load_lia_maddpg(a: argparse.Namespace) -> LIA_MADDPG:
     model = LIA_MADDPG.load(a.zip, env=env, seed=a.seed, learning_starts=600,
                             actor_learning_starts=a.critic_only,
                             buffer_size=200_000, teacher_kl=a.teacher_kl, teacher_kl_decay=a.decay,
-                            batch_size=32, gamma=1.0, n_steps=25, tau=0.01, exploration_sigma=0.1,
-                            exploration_epsilon=0.02, actor_update="expected", gumbel_temperature=0.3,
+                            batch_size=32, gamma=1.0, n_steps=a.n_steps, tau=0.01, exploration_sigma=0.1,
+                            exploration_epsilon=a.epsilon, actor_update="expected", gumbel_temperature=0.3,
                             verbose=0)
     for group in model.actor.optimizer.param_groups:  # the zip's optimizer state carries its own
         group["lr"] = a.actor_lr
@@ -63,6 +63,8 @@ def main() -> None:
     p.add_argument("--logit-scale", type=float, default=1.0)
     p.add_argument("--preset", default="N60-M10")
     p.add_argument("--scenarios", type=int, default=30)
+    p.add_argument("--n-steps", type=int, default=25, help="LIA_MADDPG's n-step return")
+    p.add_argument("--epsilon", type=float, default=0.02, help="LIA_MADDPG's exploration_epsilon")
     a = p.parse_args()
     th.set_num_threads(1)
     model = load_lia_mappo(a) if a.algo == "lia_mappo" else load_lia_maddpg(a)
