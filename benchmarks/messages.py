@@ -9,8 +9,9 @@
 policy, env and imitation scales) with ``comm_rounds`` set to K (and ``--width``,
 ``--scope``) and a DAgger budget of its own, the same for every K, and saves
 ``OUT/comm-K<K>-w<width>-<scope>.zip`` (``--teacher H``: DAgger from the heuristic H instead of
-the oracle, saved as ``...-<scope>-H.zip``). For each model (a LIA_MADDPG zip with
-``actor_arch="comm"``, labelled ``LABEL:PATH``):
+the oracle, saved as ``...-<scope>-H.zip``; ``--seed S``: another training seed,
+``...-seedS.zip``). For each model (a LIA_MADDPG zip with ``actor_arch="comm"``, labelled
+``LABEL:PATH``):
 
 - NATU on held-out scenarios (seeds 100000+) at each scale (and ``+pi`` with ``--pi``), beside
   cbaa on the same scenarios, and the share of scenarios it beats cbaa in (ties half, the
@@ -48,7 +49,7 @@ RECIPE = "zoo_configs/lia_maddpg_comm.yml"
 
 
 def train(rounds: list[int], width: int, scope: str, budget: dict[str, int], out: str,
-          teacher: str | None = None) -> None:
+          teacher: str | None = None, seed: int = 0) -> None:
     """One DAgger run of the recipe per K in ``rounds``, ``budget`` its rounds / episodes / epochs
     (``teacher``: a heuristic of :func:`make_heuristic` in place of the recipe's oracle)."""
     entry = yaml.safe_load(open(RECIPE))["N60-M10"]
@@ -56,13 +57,14 @@ def train(rounds: list[int], width: int, scope: str, budget: dict[str, int], out
     for k in rounds:
         policy_kwargs = {**eval(entry["policy_kwargs"]), "comm_rounds": k, "message_width": width,
                          "message_scope": scope}
-        env = make_swarm_vec_env(preset="N60-M10", seed=0, **entry["env_kwargs"])
-        model = LIA_MADDPG(entry["policy"], env, seed=0, policy_kwargs=policy_kwargs)
+        env = make_swarm_vec_env(preset="N60-M10", seed=seed, **entry["env_kwargs"])
+        model = LIA_MADDPG(entry["policy"], env, seed=seed, policy_kwargs=policy_kwargs)
         settings = {**entry["imitation"], **budget, **({"teacher": teacher} if teacher else {})}
         start = time.perf_counter()
-        history = imitate(model, seed=0, **settings)
+        history = imitate(model, seed=seed, **settings)
         taught = f"-{teacher.split(':')[0]}" if teacher else ""
-        path = os.path.join(out, f"comm-K{k}-w{width}-{scope}{taught}.zip")
+        seeded = f"-seed{seed}" if seed else ""
+        path = os.path.join(out, f"comm-K{k}-w{width}-{scope}{taught}{seeded}.zip")
         model.save(path)
         print(f"{path}: {history[-1]['samples']} samples, loss {history[-1]['loss']:.3f}, "
               f"{time.perf_counter() - start:.0f} s, load {os.getloadavg()[0]:.1f}", flush=True)
@@ -153,6 +155,7 @@ def main() -> None:
     parser.add_argument("--episodes", type=int, default=8)
     parser.add_argument("--epochs", type=int, default=2)
     parser.add_argument("--teacher", default=None, help="DAgger teacher (default: the recipe's oracle)")
+    parser.add_argument("--seed", type=int, default=0, help="training seed (0: the recipe's)")
     parser.add_argument("--out", default="runs/messages")
     parser.add_argument("--scales", nargs="+", default=["N30-M5", "N60-M10", "N100-M8", "N300-M10"])
     parser.add_argument("--scenarios", type=int, default=30)
@@ -164,7 +167,7 @@ def main() -> None:
     torch.set_num_threads(1)
     if args.train:
         budget = {"rounds": args.dagger_rounds, "episodes": args.episodes, "epochs": args.epochs}
-        train(args.train, args.width, args.scope, budget, args.out, args.teacher)
+        train(args.train, args.width, args.scope, budget, args.out, args.teacher, args.seed)
     models = dict(spec.split(":", 1) for spec in args.models)
     if not models:
         return
