@@ -19,17 +19,23 @@ from sb3_swarm.imitation.rollout import commitment_values, student_step
 from sb3_swarm.storage.metadata import preset_configs
 
 
+def start_episode(metadata: dict, scale: str, seed: int, salt: int):
+    """A world of ``scale`` (with the model's observation fields) reset to ``seed``, the
+    oracle reset with it, and a label-drawing generator of ``(seed, salt)``."""
+    (cfg,) = preset_configs(metadata, [scale])
+    oracle = make_heuristic("oracle")
+    w = SwarmWorld(cfg)
+    w.reset(seed)
+    oracle.reset(seed)
+    return w, oracle, np.random.default_rng([seed, salt])
+
+
 def episode(args):
     zip_, scale, seed, every = args
     th.set_num_threads(1)
     m = LIA_MADDPG.load(zip_)
     actor = m.policy.actor
-    (cfg,) = preset_configs(m.swarm_metadata, [scale])
-    oracle = make_heuristic("oracle")
-    rng = np.random.default_rng([seed, 11])
-    w = SwarmWorld(cfg)
-    w.reset(seed)
-    oracle.reset(seed)
+    w, oracle, rng = start_episode(m.swarm_metadata, scale, seed, 11)
     L = dict(obs=[], tasks=[], values=[], student=[], oracle=[], allobs=[])
     while not w.done:
         obs = w.observe().copy()

@@ -16,13 +16,11 @@ from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 import torch as th
+from collect import start_episode  # benchmarks/rollout_labels/collect.py
 from scipy.stats import spearmanr
 
 from sb3_swarm import LIA_MADDPG
-from sb3_swarm.envs.world import SwarmWorld
-from sb3_swarm.heuristics import make_heuristic
 from sb3_swarm.imitation.rollout import commitment_values, student_step
-from sb3_swarm.storage.metadata import preset_configs
 
 
 def episode(args: tuple) -> list[tuple]:
@@ -31,12 +29,7 @@ def episode(args: tuple) -> list[tuple]:
     th.set_num_threads(1)
     actor = LIA_MADDPG.load(student_zip, device="cpu").policy.actor
     model = LIA_MADDPG.load(critic_zip, device="cpu")
-    (config,) = preset_configs(model.swarm_metadata, [preset])
-    oracle = make_heuristic("oracle")
-    rng = np.random.default_rng([seed, 12])
-    world = SwarmWorld(config)
-    world.reset(seed)
-    oracle.reset(seed)
+    world, oracle, rng = start_episode(model.swarm_metadata, preset, seed, 12)
     labels = []
     while not world.done:
         obs = world.observe().copy()
