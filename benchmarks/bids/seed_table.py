@@ -9,6 +9,10 @@ import csv
 import os
 import statistics
 
+import numpy as np
+
+from sb3_swarm.experiments.report.tables import pairwise_dr
+
 HERE = os.path.dirname(os.path.abspath(__file__))
 SCALES = ("N30-M5", "N60-M10", "N100-M8", "N300-M10")
 SEEDS = {1: "", 2: "/seed2", 3: "/seed3"}  # seed 1: the shipped zip
@@ -30,10 +34,9 @@ def ending(table: dict[str, dict[int, float]], suffix: str) -> dict[int, float] 
 
 
 def win_share(mine: dict[int, float], theirs: dict[int, float]) -> float:
-    """Share of the common scenarios in which ``mine`` scores more, ties half."""
+    """:func:`pairwise_dr` over the scenarios both have."""
     common = sorted(set(mine) & set(theirs))
-    return sum(1.0 if mine[s] > theirs[s] else 0.5 if mine[s] == theirs[s] else 0.0
-               for s in common) / len(common)
+    return pairwise_dr(np.array([mine[s] for s in common]), np.array([theirs[s] for s in common]))
 
 
 def main() -> None:

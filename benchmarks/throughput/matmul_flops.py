@@ -5,8 +5,8 @@ python benchmarks/throughput/matmul_flops.py lia_maddpg lia_mappo maddpg maac li
 Each learner with its ``sb3_swarm.bench.learner_speed.RECIPES`` settings (the README's
 updates-to-data ratio), after the benchmark's warm-up; ``torch.profiler`` with ``with_flops``
 counts the FLOPs of ``mm``, ``addmm`` and ``bmm`` (and of a few adds and multiplies; the
-rest of the elementwise work is not counted) over 10
-swarm steps (off-policy) or two rollouts of 150 (LIA_MAPPO).
+rest of the elementwise work is not counted) over 10 swarm steps (off-policy) or two rollouts
+of 150 (LIA_MAPPO).
 """
 import sys
 

@@ -293,9 +293,8 @@ def _evaluate(model_path: Path, scenarios: int, out: Path) -> dict[str, Any]:
           flush=True)
     start = time.perf_counter()
     config = make_config(preset=ENV, **HYPERPARAMS["env_kwargs"])
-    methods = [("lia_maddpg", resolve_method(str(model_path), config)[0]),
-               ("lia_maddpg+pi", resolve_method(f"{model_path}+pi", config)[0]),
-               ("lia_maddpg+price", resolve_method(f"{model_path}+price", config)[0]), *LADDER]
+    methods = [(f"lia_maddpg{suffix}", resolve_method(f"{model_path}{suffix}", config)[0])
+               for suffix in ("", "+pi", "+price")] + list(LADDER)
     rows, summary = evaluate_methods(methods, config, n_scenarios=scenarios,
                                      first_seed=HELD_OUT_FIRST_SEED, progress=True)
     title = f"{ENV}: {scenarios} held-out scenarios from seed {HELD_OUT_FIRST_SEED}"
