@@ -41,17 +41,19 @@ from sb3_swarm import make_swarm_vec_env
 from sb3_swarm.envs import make_config
 from sb3_swarm.evaluation import evaluate_methods
 from sb3_swarm.heuristics import make_heuristic
-from sb3_swarm.imitation import imitate
+from sb3_swarm.imitation import imitate, warm_start_comm
 from sb3_swarm.lia_maddpg import LIA_MADDPG
 
 CBAA_ROUNDS = 10
 RECIPE = "zoo_configs/lia_maddpg_comm.yml"
 
 
-def train(rounds: list[int], width: int, scope: str, budget: dict[str, int], out: str,
-          teacher: str | None = None, seed: int = 0) -> None:
+def train(rounds: list[int], width: int, scope: str, budget: dict, out: str,
+          teacher: str | None = None, seed: int = 0, warm_start: str | None = None) -> None:
     """One DAgger run of the recipe per K in ``rounds``, ``budget`` its rounds / episodes / epochs
-    (``teacher``: a heuristic of :func:`make_heuristic` in place of the recipe's oracle)."""
+    (and learning rate); ``teacher``: a heuristic of :func:`make_heuristic` in place of the
+    recipe's oracle; ``warm_start``: a ``set`` actor's zip whose weights the comm actor starts
+    from (:func:`warm_start_comm`)."""
     entry = yaml.safe_load(open(RECIPE))["N60-M10"]
     os.makedirs(out, exist_ok=True)
     for k in rounds:
@@ -59,12 +61,15 @@ def train(rounds: list[int], width: int, scope: str, budget: dict[str, int], out
                          "message_scope": scope}
         env = make_swarm_vec_env(preset="N60-M10", seed=seed, **entry["env_kwargs"])
         model = LIA_MADDPG(entry["policy"], env, seed=seed, policy_kwargs=policy_kwargs)
+        if warm_start:
+            warm_start_comm(model.policy.actor, LIA_MADDPG.load(warm_start, device="cpu").policy.actor)
         settings = {**entry["imitation"], **budget, **({"teacher": teacher} if teacher else {})}
         start = time.perf_counter()
         history = imitate(model, seed=seed, **settings)
         taught = f"-{teacher.split(':')[0]}" if teacher else ""
         seeded = f"-seed{seed}" if seed else ""
-        path = os.path.join(out, f"comm-K{k}-w{width}-{scope}{taught}{seeded}.zip")
+        warm = "-warm" if warm_start else ""
+        path = os.path.join(out, f"comm-K{k}-w{width}-{scope}{taught}{seeded}{warm}.zip")
         model.save(path)
         print(f"{path}: {history[-1]['samples']} samples, loss {history[-1]['loss']:.3f}, "
               f"{time.perf_counter() - start:.0f} s, load {os.getloadavg()[0]:.1f}", flush=True)
@@ -156,6 +161,9 @@ def main() -> None:
     parser.add_argument("--epochs", type=int, default=2)
     parser.add_argument("--teacher", default=None, help="DAgger teacher (default: the recipe's oracle)")
     parser.add_argument("--seed", type=int, default=0, help="training seed (0: the recipe's)")
+    parser.add_argument("--warm-start", default=None, metavar="ZIP",
+                        help="start the comm actor from this set actor (saved as ...-warm.zip)")
+    parser.add_argument("--lr", type=float, default=None, help="DAgger learning rate (default 1e-3)")
     parser.add_argument("--out", default="runs/messages")
     parser.add_argument("--scales", nargs="+", default=["N30-M5", "N60-M10", "N100-M8", "N300-M10"])
     parser.add_argument("--scenarios", type=int, default=30)
@@ -166,8 +174,10 @@ def main() -> None:
     args = parser.parse_args()
     torch.set_num_threads(1)
     if args.train:
-        budget = {"rounds": args.dagger_rounds, "episodes": args.episodes, "epochs": args.epochs}
-        train(args.train, args.width, args.scope, budget, args.out, args.teacher, args.seed)
+        budget = {"rounds": args.dagger_rounds, "episodes": args.episodes, "epochs": args.epochs,
+                  **({"learning_rate": args.lr} if args.lr else {})}
+        train(args.train, args.width, args.scope, budget, args.out, args.teacher, args.seed,
+              args.warm_start)
     models = dict(spec.split(":", 1) for spec in args.models)
     if not models:
         return

@@ -14,6 +14,7 @@ from sb3_swarm.envs.layout import observation_size
 from sb3_swarm.envs.world import SwarmWorld
 from sb3_swarm.evaluation import evaluate_methods
 from sb3_swarm.heuristics import make_heuristic
+from sb3_swarm.imitation import warm_start_comm
 from sb3_swarm.imitation.dagger import DAggerConfig, dagger
 
 SCOPES = ["robot", "task"]
@@ -186,3 +187,34 @@ def test_dagger_on_whole_swarm_steps_learns_the_oracles_choices():
     assert history[1]["samples"] > history[0]["samples"]
     after = agreement(actor, config, [90_000, 90_001])
     assert after > before + 0.2 and after > 0.55, (before, after)
+
+
+@pytest.mark.parametrize("scope", SCOPES)
+def test_a_warm_started_comm_actor_scores_as_its_set_actor_then_its_messages_train(scope):
+    """Copied into a comm actor, a set actor's weights give the comm actor its logits exactly
+    (the message state enters with zero weight); one DAgger fit then moves the message layers."""
+    config = make_config(n_robots=16, n_tasks=3, max_cycles=40)
+    view = view_of(config)
+    th.manual_seed(1)
+    set_actor = SwarmActor(view, observation_size(config), 32, 2, "layer", "set")
+    actor = comm_actor(config, rounds=2, scope=scope)
+    warm_start_comm(actor, set_actor)
+    obs = th.stack([state for state, _ in states(config, 3)])
+    with th.no_grad():
+        assert th.equal(actor.logits(obs), set_actor.logits(obs))
+    messages = [p.detach().clone() for p in actor.messages.parameters()]
+    dagger(actor, [config], "oracle", DAggerConfig(rounds=1, episodes=1, epochs=2, batch_size=64),
+           seed=0)
+    assert any(not th.equal(a, b) for a, b in zip(messages, actor.messages.parameters()))
+    with th.no_grad():
+        assert not th.equal(actor.logits(obs), set_actor.logits(obs))
+
+
+def test_warm_start_refuses_what_it_cannot_copy():
+    config = make_config(n_robots=16, n_tasks=3)
+    view = view_of(config)
+    with pytest.raises(ValueError, match="'set' actor into a 'comm' actor"):
+        warm_start_comm(comm_actor(config), comm_actor(config))
+    wider = SwarmActor(view, observation_size(config), 64, 2, "layer", "set")
+    with pytest.raises(ValueError, match="other hidden sizes"):
+        warm_start_comm(comm_actor(config), wider)

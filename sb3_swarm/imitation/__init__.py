@@ -8,5 +8,7 @@ from sb3_swarm.imitation.dagger import (
     dagger,
     imitate,
 )
+from sb3_swarm.imitation.warm_start import warm_start_comm
 
-__all__ = ["ActorPolicy", "DAggerConfig", "check_imitation_settings", "dagger", "imitate"]
+__all__ = ["ActorPolicy", "DAggerConfig", "check_imitation_settings", "dagger", "imitate",
+           "warm_start_comm"]
