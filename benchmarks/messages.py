@@ -49,16 +49,17 @@ RECIPE = "zoo_configs/lia_maddpg_comm.yml"
 
 
 def train(rounds: list[int], width: int, scope: str, budget: dict, out: str,
-          teacher: str | None = None, seed: int = 0, warm_start: str | None = None) -> None:
+          teacher: str | None = None, seed: int = 0, warm_start: str | None = None,
+          tied: bool = False) -> None:
     """One DAgger run of the recipe per K in ``rounds``, ``budget`` its rounds / episodes / epochs
     (and learning rate); ``teacher``: a heuristic of :func:`make_heuristic` in place of the
     recipe's oracle; ``warm_start``: a ``set`` actor's zip whose weights the comm actor starts
-    from (:func:`warm_start_comm`)."""
+    from (:func:`warm_start_comm`); ``tied``: one round's weights for every round."""
     entry = yaml.safe_load(open(RECIPE))["N60-M10"]
     os.makedirs(out, exist_ok=True)
     for k in rounds:
         policy_kwargs = {**eval(entry["policy_kwargs"]), "comm_rounds": k, "message_width": width,
-                         "message_scope": scope}
+                         "message_scope": scope, "message_tied": tied}
         env = make_swarm_vec_env(preset="N60-M10", seed=seed, **entry["env_kwargs"])
         model = LIA_MADDPG(entry["policy"], env, seed=seed, policy_kwargs=policy_kwargs)
         if warm_start:
@@ -69,7 +70,8 @@ def train(rounds: list[int], width: int, scope: str, budget: dict, out: str,
         taught = f"-{teacher.split(':')[0]}" if teacher else ""
         seeded = f"-seed{seed}" if seed else ""
         warm = "-warm" if warm_start else ""
-        path = os.path.join(out, f"comm-K{k}-w{width}-{scope}{taught}{seeded}{warm}.zip")
+        shared = "-tied" if tied else ""
+        path = os.path.join(out, f"comm-K{k}-w{width}-{scope}{shared}{taught}{seeded}{warm}.zip")
         model.save(path)
         print(f"{path}: {history[-1]['samples']} samples, loss {history[-1]['loss']:.3f}, "
               f"{time.perf_counter() - start:.0f} s, load {os.getloadavg()[0]:.1f}", flush=True)
@@ -163,6 +165,7 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=0, help="training seed (0: the recipe's)")
     parser.add_argument("--warm-start", default=None, metavar="ZIP",
                         help="start the comm actor from this set actor (saved as ...-warm.zip)")
+    parser.add_argument("--tied", action="store_true", help="one round's weights for every round")
     parser.add_argument("--lr", type=float, default=None, help="DAgger learning rate (default 1e-3)")
     parser.add_argument("--out", default="runs/messages")
     parser.add_argument("--scales", nargs="+", default=["N30-M5", "N60-M10", "N100-M8", "N300-M10"])
@@ -177,7 +180,7 @@ def main() -> None:
         budget = {"rounds": args.dagger_rounds, "episodes": args.episodes, "epochs": args.epochs,
                   **({"learning_rate": args.lr} if args.lr else {})}
         train(args.train, args.width, args.scope, budget, args.out, args.teacher, args.seed,
-              args.warm_start)
+              args.warm_start, args.tied)
     models = dict(spec.split(":", 1) for spec in args.models)
     if not models:
         return

@@ -135,9 +135,10 @@ def test_messages_carry_what_only_a_neighbour_observes(scope):
             assert not moved[~hears_j & (th.arange(config.n_robots) != j)].any()
 
 
-def comm_model(n=12, m=3, n_swarms=1, scope="robot", **kwargs):
+def comm_model(n=12, m=3, n_swarms=1, scope="robot", policy_kwargs=None, **kwargs):
     venv = make_swarm_vec_env(n_robots=n, n_tasks=m, n_swarms=n_swarms, seed=0, max_cycles=30)
-    policy_kwargs = dict(actor_arch="comm", comm_rounds=2, message_width=8, message_scope=scope)
+    policy_kwargs = policy_kwargs or dict(actor_arch="comm", comm_rounds=2, message_width=8,
+                                          message_scope=scope)
     return LIA_MADDPG("MlpPolicy", venv, learning_starts=60, batch_size=4, seed=0,
                       policy_kwargs=policy_kwargs, **kwargs), venv
 
@@ -218,3 +219,45 @@ def test_warm_start_refuses_what_it_cannot_copy():
     wider = SwarmActor(view, observation_size(config), 64, 2, "layer", "set")
     with pytest.raises(ValueError, match="other hidden sizes"):
         warm_start_comm(comm_actor(config), wider)
+
+
+@pytest.mark.parametrize("scope", SCOPES)
+def test_tied_rounds_repeat_one_rounds_weights_and_carry_further(scope, tmp_path):
+    """With ``message_tied`` every round runs the same weights: the parameters do not grow
+    with the rounds, three tied rounds are the one round applied three times (a robot two hops
+    from a change hears it), and a tied model saves and loads as such."""
+    config = make_config(n_robots=24, n_tasks=4)
+    view = view_of(config)
+
+    def actor(rounds):
+        th.manual_seed(0)
+        return SwarmActor(view, observation_size(config), 32, 2, "layer", "comm", comm_rounds=rounds,
+                          message_width=8, message_scope=scope, message_tied=True)
+
+    one, three = actor(1), actor(3)
+    assert sum(p.numel() for p in one.parameters()) == sum(p.numel() for p in three.parameters())
+    three.load_state_dict(one.state_dict())
+    assert three.messages.floats_sent(config.n_tasks) == 3 * one.messages.floats_sent(config.n_tasks)
+    obs, neighbours = states(config, 5)[1]
+    j = int(neighbours[0, 0])
+    changed = obs.clone()
+    tasks = changed[j, view.tasks_start:view.neighbors_start].view(config.max_tasks, -1)
+    tasks[:, view.task_feature("reward")] = th.tensor([0.9, 0.1, 0.5, 0.3])
+    hears_j = (neighbours == j).any(1)
+    two_hops = np.isin(neighbours, np.flatnonzero(hears_j)).any(1) & ~hears_j
+    two_hops[j] = False
+    assert two_hops.any()
+    with th.no_grad():
+        moved = {k: ((a.logits(obs) - a.logits(changed)).abs().amax(-1) > 1e-6).numpy()
+                 for k, a in ((1, one), (3, three))}
+    assert not moved[1][two_hops].any() and moved[3][two_hops].all()
+    with pytest.raises(ValueError, match="message_tied"):
+        SwarmActor(view, observation_size(config), 32, 2, "layer", "comm", message_tied=1)
+    model, _ = comm_model(scope=scope)
+    tied, _ = comm_model(scope=scope, policy_kwargs=dict(actor_arch="comm", comm_rounds=3,
+                                                         message_width=8, message_scope=scope,
+                                                         message_tied=True))
+    assert len(tied.policy.actor.messages.rounds) == 1 < len(model.policy.actor.messages.rounds)
+    tied.save(tmp_path / "tied.zip")
+    loaded = LIA_MADDPG.load(tmp_path / "tied.zip")
+    assert loaded.policy.actor.messages.tied and loaded.policy.actor.messages.n_rounds == 3

@@ -129,16 +129,21 @@ class MessagePassing(nn.Module):
         (``scope="task"``: ``rounds * n_tasks * message_width``).
     scope
         ``"robot"`` (one state and message per robot) or ``"task"`` (one per task slot).
+    tied
+        One round's weights for every round (a learned update applied ``rounds`` times, as an
+        auction repeats its rule) instead of weights of its own per round.
     """
 
     def __init__(self, view: ObservationView, hidden: int = 64, rounds: int = 2,
-                 message_width: int = 32, scope: str = "robot") -> None:
+                 message_width: int = 32, scope: str = "robot", tied: bool = False) -> None:
         super().__init__()
         for name, value, least in (("comm_rounds", rounds, 0), ("message_width", message_width, 1)):
             if isinstance(value, bool) or not isinstance(value, int) or value < least:
                 raise ValueError(f"{name}={value!r}: must be an integer >= {least}")
         if scope not in MESSAGE_SCOPES:
             raise ValueError(f"message_scope={scope!r}: must be one of {MESSAGE_SCOPES}")
+        if not isinstance(tied, bool):
+            raise ValueError(f"message_tied={tied!r}: must be True or False")
         self.view, self.hidden, self.message_width, self.scope = view, hidden, message_width, scope
         self.task_embed = nn.Sequential(nn.Linear(view.per_task_input, hidden), nn.ReLU(),
                                         nn.Linear(hidden, hidden), nn.ReLU())
@@ -146,11 +151,13 @@ class MessagePassing(nn.Module):
         self.initial = nn.Sequential(nn.Linear(inputs, hidden), nn.LayerNorm(hidden), nn.ReLU(),
                                      nn.Linear(hidden, hidden))
         round_class = MessageRound if scope == "robot" else TaskMessageRound
-        self.rounds = nn.ModuleList([round_class(hidden, message_width) for _ in range(rounds)])
+        self.n_rounds, self.tied = rounds, tied
+        own_weights = min(rounds, 1) if tied else rounds
+        self.rounds = nn.ModuleList([round_class(hidden, message_width) for _ in range(own_weights)])
 
     def floats_sent(self, n_tasks: int) -> int:
         """Floats each robot sends per decision step among ``n_tasks`` tasks."""
-        return len(self.rounds) * self.message_width * (n_tasks if self.scope == "task" else 1)
+        return self.n_rounds * self.message_width * (n_tasks if self.scope == "task" else 1)
 
     def initial_state(self, obs: th.Tensor, per_task: th.Tensor) -> th.Tensor:
         """``h0``: (..., R, hidden), or (..., R, T, hidden) with ``scope="task"``."""
@@ -170,7 +177,7 @@ class MessagePassing(nn.Module):
         view = self.view
         per_task = view.per_task(obs) if per_task is None else per_task
         h = self.initial_state(obs, per_task)
-        if not len(self.rounds):
+        if not self.n_rounds:
             return h
         lead, n = obs.shape[:-2], obs.shape[-2]
         rows = view.neighbor_rows(obs).reshape(-1, n, view.alpha)
@@ -179,6 +186,6 @@ class MessagePassing(nn.Module):
         valid_tasks = view.valid_tasks(obs).reshape(-1, n, view.max_tasks)
         shape = h.shape
         h = h.reshape(-1, *shape[len(lead):])
-        for message_round in self.rounds:
-            h = message_round(h, rows, motion, rows >= 0, valid_tasks)
+        for k in range(self.n_rounds):
+            h = self.rounds[0 if self.tied else k](h, rows, motion, rows >= 0, valid_tasks)
         return h.reshape(shape)

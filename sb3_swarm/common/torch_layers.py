@@ -63,7 +63,8 @@ class SwarmActor(nn.Module):
     the paper's flat network on the whole observation; ``arch="comm"`` scores every task on
     what ``set`` reads and the robot's state after ``comm_rounds`` rounds of learned messages
     of ``message_width`` floats with its observed neighbours (:class:`MessagePassing`; its
-    state for that task with ``message_scope="task"``). A ``comm`` actor needs whole swarms
+    state for that task with ``message_scope="task"``; one round's weights for all of them with
+    ``message_tied``). A ``comm`` actor needs whole swarms
     (``needs_whole_swarm``): the observations of every robot of each swarm copy, (R, obs_dim)
     or (B, R, obs_dim); ``comm_rounds=0`` makes it a message-free ``set`` actor with an
     encoder of the robot's own observation beside it.
@@ -71,7 +72,8 @@ class SwarmActor(nn.Module):
 
     def __init__(self, view: ObservationView, obs_dim: int, hidden: int, n_hidden: int,
                  normalization: str, arch: str, comm_rounds: int = 2,
-                 message_width: int = 32, message_scope: str = "robot") -> None:
+                 message_width: int = 32, message_scope: str = "robot",
+                 message_tied: bool = False) -> None:
         super().__init__()
         if arch not in ACTOR_ARCHS:
             raise ValueError(f"actor_arch={arch!r}: must be one of {ACTOR_ARCHS}")
@@ -84,7 +86,8 @@ class SwarmActor(nn.Module):
         if arch == "comm":
             # a per-task state runs max_tasks times per robot: half the width
             width = hidden if message_scope == "robot" else hidden // 2
-            self.messages = MessagePassing(view, width, comm_rounds, message_width, message_scope)
+            self.messages = MessagePassing(view, width, comm_rounds, message_width, message_scope,
+                                           message_tied)
             in_dim += width
         self.net = ResidualMLP(in_dim, out_dim, hidden, n_hidden, normalization)
 

@@ -272,9 +272,10 @@ class LIAPolicy(TargetActorCriticPolicy):
         the task), ``"mlp"`` (the paper's flat actor) or ``"comm"`` (``"set"``, plus the
         robot's state after rounds of learned messages with its observed neighbours; it
         acts on whole swarms); see ``SwarmActor``.
-    comm_rounds, message_width, message_scope
-        Message rounds per decision step, floats per message and ``"robot"`` (one message
-        per robot) or ``"task"`` (one per task slot) of the ``"comm"`` actor.
+    comm_rounds, message_width, message_scope, message_tied
+        Message rounds per decision step, floats per message, ``"robot"`` (one message
+        per robot) or ``"task"`` (one per task slot), and one round's weights for every round,
+        of the ``"comm"`` actor.
     critic_input, lia_alpha, lia_beta, min_distance
         Critic context and the LIA parameters (eq. 16).
     critic_task_features, critic_competition
@@ -298,7 +299,7 @@ class LIAPolicy(TargetActorCriticPolicy):
                  bind_distance: float = DEFAULT_BIND_DISTANCE, actor_n_hidden: int | None = None,
                  net_arch: list[int] | dict[str, list[int]] | None = None,
                  comm_rounds: int = 2, message_width: int = 32,
-                 message_scope: str = "robot") -> None:
+                 message_scope: str = "robot", message_tied: bool = False) -> None:
         super().__init__(observation_space, action_space, max_tasks, obs_alpha, actor_learning_rate,
                          hidden, n_hidden, actor_hidden, normalization, lia_alpha, lia_beta,
                          min_distance, optimizer_class, optimizer_kwargs, squash_output=True,
@@ -306,7 +307,7 @@ class LIAPolicy(TargetActorCriticPolicy):
                          net_arch=net_arch)
         self.actor_arch, self.critic_input = actor_arch, critic_input
         self.comm_rounds, self.message_width = comm_rounds, message_width
-        self.message_scope = message_scope
+        self.message_scope, self.message_tied = message_scope, message_tied
         self.critic_task_features, self.critic_competition = critic_task_features, critic_competition
         self.n_robots = n_robots if critic_input == "joint" else None
         self._build(lr_schedule)
@@ -315,7 +316,7 @@ class LIAPolicy(TargetActorCriticPolicy):
         width = self.actor_hidden or (64 if self.actor_arch != "mlp" else self.hidden)
         return SwarmActor(self.view, obs_dim, width, self.actor_depth, self.normalization,
                           self.actor_arch, self.comm_rounds, self.message_width,
-                          self.message_scope)
+                          self.message_scope, self.message_tied)
 
     def _make_critic(self, obs_dim: int) -> LIACritic:
         return LIACritic(self.view, obs_dim, self.hidden, self.n_hidden, self.normalization,
@@ -327,7 +328,7 @@ class LIAPolicy(TargetActorCriticPolicy):
         data = super()._get_constructor_parameters()
         if self.actor_arch == "comm":
             data.update(comm_rounds=self.comm_rounds, message_width=self.message_width,
-                        message_scope=self.message_scope)
+                        message_scope=self.message_scope, message_tied=self.message_tied)
         data.update(actor_arch=self.actor_arch, critic_input=self.critic_input,
                     n_robots=self.n_robots,
                     critic_task_features=self.critic_task_features,
