@@ -4,6 +4,7 @@
         --episodes 8 --epochs 2                      # one short DAgger run per K
     python benchmarks/messages.py --models K=0:runs/messages/comm-K0-w32-robot.zip ... \\
         --scales N30-M5 N60-M10 N100-M8 N300-M10 --scenarios 30 [--speed-only]
+    python benchmarks/messages.py --models ... --scales N30-M5 N60-M10 --agreement 10
 
 ``--train`` builds each model as ``zoo_configs/lia_maddpg_comm.yml`` does (its N60-M10 entry:
 policy, env and imitation scales) with ``comm_rounds`` set to K (and ``--width``,
@@ -39,10 +40,12 @@ from ladder import states  # benchmarks/ladder.py: worlds part-way through greed
 
 from sb3_swarm import make_swarm_vec_env
 from sb3_swarm.envs import make_config
-from sb3_swarm.evaluation import evaluate_methods
+from sb3_swarm.evaluation import VALIDATION_FIRST_SEED, evaluate_methods
 from sb3_swarm.heuristics import make_heuristic
 from sb3_swarm.imitation import imitate, warm_start_comm
+from sb3_swarm.imitation.dagger import agreement
 from sb3_swarm.lia_maddpg import LIA_MADDPG
+from sb3_swarm.storage.metadata import preset_configs
 
 CBAA_ROUNDS = 10
 RECIPE = "zoo_configs/lia_maddpg_comm.yml"
@@ -123,6 +126,20 @@ def quality(models: dict[str, str], scales: list[str], scenarios: int, pi: bool)
     print(f"| cbaa (rounds={CBAA_ROUNDS}) | {floats} | " + " | ".join(cbaa_row) + " |")
 
 
+def oracle_agreement(models: dict[str, str], scales: list[str], scenarios: int) -> None:
+    """Share of free robots choosing the oracle's task on episodes each model drives from the
+    validation seeds (90000+): how well each imitation generalizes to its own states."""
+    print("| model | " + " | ".join(f"agreement with the oracle at {s}" for s in scales)
+          + " |\n|---|" + "---|" * len(scales))
+    for label, path in models.items():
+        model = LIA_MADDPG.load(path, device="cpu")
+        configs = preset_configs(model.swarm_metadata, scales)
+        shares = [agreement(model.policy.actor, config, range(VALIDATION_FIRST_SEED,
+                                                              VALIDATION_FIRST_SEED + scenarios))
+                  for config in configs]
+        print(f"| {label} | " + " | ".join(f"{share:.3f}" for share in shares) + " |", flush=True)
+
+
 def median_ms(act, items: list, repeats: int) -> float:
     """Median over ``repeats`` of the mean time of one ``act(item)`` over ``items``, in ms."""
     times = []
@@ -174,6 +191,8 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=7)
     parser.add_argument("--pi", action="store_true", help="also +pi (policy improvement)")
     parser.add_argument("--speed-only", action="store_true")
+    parser.add_argument("--agreement", type=int, default=0, metavar="K",
+                        help="only the agreement with the oracle on K validation episodes a scale")
     args = parser.parse_args()
     torch.set_num_threads(1)
     if args.train:
@@ -183,6 +202,9 @@ def main() -> None:
               args.warm_start, args.tied)
     models = dict(spec.split(":", 1) for spec in args.models)
     if not models:
+        return
+    if args.agreement:
+        oracle_agreement(models, args.scales, args.agreement)
         return
     if not args.speed_only:
         quality(models, args.scales, args.scenarios, args.pi)

@@ -15,6 +15,7 @@ from sb3_swarm.heuristics import make_heuristic
 from sb3_swarm.imitation.dagger import (
     ActorPolicy,
     DAggerConfig,
+    agreement,
     bid_choices,
     collect,
     contest_loss,
@@ -29,22 +30,6 @@ def new_actor(config, arch="per_task", seed=0):
     view = ObservationView(config.max_tasks, config.alpha, observation_size(config),
                            bind_distance=config.d_bind / config.field_size)
     return SwarmActor(view, observation_size(config), 64, 2, "layer", arch)
-
-
-def agreement(actor, config, seeds, teacher="oracle") -> float:
-    """Share of free robots whose student choice equals the teacher's, on student-driven episodes."""
-    world, student, oracle = SwarmWorld(config), ActorPolicy(actor), make_heuristic(teacher)
-    same = total = 0
-    for seed in seeds:
-        world.reset(seed)
-        while not world.done:
-            obs = world.observe()
-            mine, theirs = student.act(world, obs), oracle.act(world, None)
-            free = ~world.robot_bound
-            same += int((mine == theirs)[free].sum())
-            total += int(free.sum())
-            world.step(mine)
-    return same / total
 
 
 def dagger_student(seed, config):

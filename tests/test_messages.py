@@ -4,7 +4,6 @@ the communicating actor, its SB3 policy and its DAgger training."""
 import numpy as np
 import pytest
 import torch as th
-from test_imitation import agreement
 
 from sb3_swarm import LIA_MADDPG, make_swarm_vec_env
 from sb3_swarm.common.observation import ObservationView
@@ -15,7 +14,7 @@ from sb3_swarm.envs.world import SwarmWorld
 from sb3_swarm.evaluation import evaluate_methods
 from sb3_swarm.heuristics import make_heuristic
 from sb3_swarm.imitation import warm_start_comm
-from sb3_swarm.imitation.dagger import DAggerConfig, dagger
+from sb3_swarm.imitation.dagger import DAggerConfig, agreement, dagger
 
 SCOPES = ["robot", "task"]
 

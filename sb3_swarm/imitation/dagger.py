@@ -290,6 +290,25 @@ def validate(actor: nn.Module, configs: Sequence[SwarmConfig], scenarios: int) -
     return result
 
 
+def agreement(actor: nn.Module, config: SwarmConfig, seeds: Iterable[int],
+              teacher: str = "oracle") -> float:
+    """Share of free robots whose choice (the actor's argmax) equals the teacher's, on episodes
+    the actor drives from ``seeds``: how well an imitation generalizes to its own states."""
+    world, student, expert = SwarmWorld(config), ActorPolicy(actor), make_heuristic(teacher)
+    same = total = 0
+    for seed in seeds:
+        world.reset(seed)
+        expert.reset(seed)
+        while not world.done:
+            obs = world.observe()
+            mine, theirs = student.act(world, obs), expert.act(world, None)
+            free = ~world.robot_bound
+            same += int((mine == theirs)[free].sum())
+            total += int(free.sum())
+            world.step(mine)
+    return same / total
+
+
 def dagger(actor: nn.Module, configs: Sequence[SwarmConfig], teacher: str = "oracle",
            settings: DAggerConfig | None = None, seed: int = 0, verbose: int = 0,
            validation: Sequence[SwarmConfig] = (), validation_scenarios: int = 10) -> list[dict]:
