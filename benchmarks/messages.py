@@ -11,7 +11,9 @@ policy, env and imitation scales) with ``comm_rounds`` set to K (and ``--width``
 ``--scope``) and a DAgger budget of its own, the same for every K, and saves
 ``OUT/comm-K<K>-w<width>-<scope>.zip`` (``--teacher H``: DAgger from the heuristic H instead of
 the oracle, saved as ``...-<scope>-H.zip``; ``--seed S``: another training seed,
-``...-seedS.zip``). For each model (a LIA_MADDPG zip with ``actor_arch="comm"``, labelled
+``...-seedS.zip``; ``--tied``: one round's weights for every round, ``...-<scope>-tied...``;
+``--warm-start ZIP``: the comm actor starts as the set actor of ZIP, ``...-warm.zip``; ``--lr``:
+DAgger's learning rate). For each model (a LIA_MADDPG zip with ``actor_arch="comm"``, labelled
 ``LABEL:PATH``):
 
 - NATU on held-out scenarios (seeds 100000+) at each scale (and ``+pi`` with ``--pi``), beside
