@@ -13,7 +13,8 @@ policy, env and imitation scales) with ``comm_rounds`` set to K (and ``--width``
 the oracle, saved as ``...-<scope>-H.zip``; ``--seed S``: another training seed,
 ``...-seedS.zip``; ``--tied``: one round's weights for every round, ``...-<scope>-tied...``;
 ``--warm-start ZIP``: the comm actor starts as the set actor of ZIP, ``...-warm.zip``; ``--lr``:
-DAgger's learning rate). For each model (a LIA_MADDPG zip with ``actor_arch="comm"``, labelled
+DAgger's learning rate; ``--contest-weight W``: DAgger's slot-contest term, ``...-contestW.zip``).
+For each model (a LIA_MADDPG zip with ``actor_arch="comm"``, labelled
 ``LABEL:PATH``):
 
 - NATU on held-out scenarios (seeds 100000+) at each scale (and ``+pi`` with ``--pi``), beside
@@ -76,7 +77,8 @@ def train(rounds: list[int], width: int, scope: str, budget: dict, out: str,
         seeded = f"-seed{seed}" if seed else ""
         warm = "-warm" if warm_start else ""
         shared = "-tied" if tied else ""
-        path = os.path.join(out, f"comm-K{k}-w{width}-{scope}{shared}{taught}{seeded}{warm}.zip")
+        contest = f"-contest{budget['contest_weight']:g}" if budget.get("contest_weight") else ""
+        path = os.path.join(out, f"comm-K{k}-w{width}-{scope}{shared}{taught}{seeded}{warm}{contest}.zip")
         model.save(path)
         print(f"{path}: {history[-1]['samples']} samples, loss {history[-1]['loss']:.3f}, "
               f"{time.perf_counter() - start:.0f} s, load {os.getloadavg()[0]:.1f}", flush=True)
@@ -186,6 +188,8 @@ def main() -> None:
                         help="start the comm actor from this set actor (saved as ...-warm.zip)")
     parser.add_argument("--tied", action="store_true", help="one round's weights for every round")
     parser.add_argument("--lr", type=float, default=None, help="DAgger learning rate (default 1e-3)")
+    parser.add_argument("--contest-weight", type=float, default=0.0,
+                        help="DAggerConfig.contest_weight (saved as ...-contestW.zip)")
     parser.add_argument("--out", default="runs/messages")
     parser.add_argument("--scales", nargs="+", default=["N30-M5", "N60-M10", "N100-M8", "N300-M10"])
     parser.add_argument("--scenarios", type=int, default=30)
@@ -199,7 +203,8 @@ def main() -> None:
     torch.set_num_threads(1)
     if args.train:
         budget = {"rounds": args.dagger_rounds, "episodes": args.episodes, "epochs": args.epochs,
-                  **({"learning_rate": args.lr} if args.lr else {})}
+                  **({"learning_rate": args.lr} if args.lr else {}),
+                  **({"contest_weight": args.contest_weight} if args.contest_weight else {})}
         train(args.train, args.width, args.scope, budget, args.out, args.teacher, args.seed,
               args.warm_start, args.tied)
     models = dict(spec.split(":", 1) for spec in args.models)
