@@ -293,19 +293,16 @@ def validate(actor: nn.Module, configs: Sequence[SwarmConfig], scenarios: int) -
 def agreement(actor: nn.Module, config: SwarmConfig, seeds: Iterable[int],
               teacher: str = "oracle") -> float:
     """Share of free robots whose choice (the actor's argmax) equals the teacher's, on episodes
-    the actor drives from ``seeds``: how well an imitation generalizes to its own states."""
-    world, student, expert = SwarmWorld(config), ActorPolicy(actor), make_heuristic(teacher)
+    the actor drives from ``seeds`` (:func:`collect`): how well an imitation generalizes to its
+    own states."""
+    expert = make_heuristic(teacher)
     same = total = 0
     for seed in seeds:
-        world.reset(seed)
-        expert.reset(seed)
-        while not world.done:
-            obs = world.observe()
-            mine, theirs = student.act(world, obs), expert.act(world, None)
-            free = ~world.robot_bound
-            same += int((mine == theirs)[free].sum())
-            total += int(free.sum())
-            world.step(mine)
+        steps = collect(actor, expert, config, seed, teacher_drives=False)
+        with th.no_grad():
+            choices = actor.logits(th.as_tensor(steps.observations)).argmax(-1).numpy()
+        same += int((choices == steps.labels)[steps.free].sum())
+        total += steps.samples
     return same / total
 
 
