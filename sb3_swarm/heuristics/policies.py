@@ -5,9 +5,9 @@ from __future__ import annotations
 from typing import Protocol
 
 import numpy as np
-from scipy.optimize import linear_sum_assignment
 
 from sb3_swarm.envs.world import SwarmWorld
+from sb3_swarm.heuristics.regrets import oracle_assignment
 
 
 class SwarmPolicy(Protocol):
@@ -96,11 +96,8 @@ class OraclePolicy:
         utility = greedy_scores(world, 1.0)
         choices = np.argmax(utility, axis=1)
         free = np.flatnonzero(~world.robot_bound)
-        room = np.maximum(world.capacity - world.task_bound, 0)
-        slots = np.repeat(np.arange(world.n_tasks), room)
-        if free.size and slots.size:
-            rows, cols = linear_sum_assignment(utility[free][:, slots], maximize=True)
-            choices[free[rows]] = slots[cols]
+        assigned = oracle_assignment(utility[free], np.maximum(world.capacity - world.task_bound, 0))
+        choices[free] = np.where(assigned < world.n_tasks, assigned, choices[free])
         return keep_bound_targets(world, choices)
 
 

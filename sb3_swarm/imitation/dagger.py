@@ -25,6 +25,7 @@ from sb3_swarm.common.torch_layers import MASKED_LOGIT
 from sb3_swarm.envs.config import SwarmConfig
 from sb3_swarm.envs.world import SwarmWorld
 from sb3_swarm.heuristics import cbaa_choices, make_heuristic, price_auction_choices
+from sb3_swarm.heuristics.regrets import oracle_regrets, regret_targets
 
 BID_PROTOCOLS = ("cbaa", "price")
 
@@ -104,6 +105,12 @@ class DAggerConfig:
         over the free robots of a swarm step of their bids on it, the teacher's assignees as
         targets, so that bids compare across robots as the auction compares them (0: off;
         > 0 trains on whole swarm steps).
+    label_temperature
+        0: each free robot learns the teacher's choice (cross-entropy on one label); T > 0
+        (teacher ``oracle`` only): it learns ``softmax(-regret / T)`` over its tasks, the regret
+        of a task being what the oracle's planned total loses when the robot heads there
+        (:func:`~sb3_swarm.heuristics.regrets.oracle_regrets`), so that costly mistakes weigh
+        more than near-ties.
     """
 
     rounds: int = 3
@@ -115,6 +122,7 @@ class DAggerConfig:
     bid_rounds: int = 0
     bid_protocol: str = "cbaa"
     contest_weight: float = 0.0
+    label_temperature: float = 0.0
 
     def __post_init__(self) -> None:
         for name in ("rounds", "episodes", "epochs", "batch_size", "max_samples", "bid_rounds"):
@@ -128,6 +136,8 @@ class DAggerConfig:
                              f"{BID_PROTOCOLS}")
         if isinstance(self.contest_weight, bool) or not self.contest_weight >= 0:
             raise ValueError(f"DAggerConfig.contest_weight={self.contest_weight!r}: must be >= 0")
+        if isinstance(self.label_temperature, bool) or not self.label_temperature >= 0:
+            raise ValueError(f"DAggerConfig.label_temperature={self.label_temperature!r}: must be >= 0")
 
 
 @dataclass
@@ -138,6 +148,7 @@ class SwarmSteps:
     observations: np.ndarray  # (S, N, obs_dim) float32
     labels: np.ndarray  # (S, N) int
     free: np.ndarray  # (S, N) bool
+    targets: np.ndarray | None = None  # (S, N, max_tasks) float32 soft targets, or none
 
     @property
     def samples(self) -> int:
@@ -145,33 +156,44 @@ class SwarmSteps:
         return int(self.free.sum())
 
     def free_rows(self) -> tuple[np.ndarray, np.ndarray]:
-        """(F, obs_dim), (F,) the free robots' observations and labels, step by step."""
-        return self.observations[self.free], self.labels[self.free]
+        """(F, obs_dim) the free robots' observations, step by step, and what they learn: (F,)
+        labels, or (F, max_tasks) soft targets where the episode has them."""
+        learned = self.labels if self.targets is None else self.targets
+        return self.observations[self.free], learned[self.free]
 
     def without_first(self, samples: int) -> SwarmSteps:
         """The episode without its first steps, as few as drop at least ``samples`` samples."""
         cut = int(np.searchsorted(self.free.sum(1).cumsum(), samples)) + 1
-        return SwarmSteps(self.observations[cut:], self.labels[cut:], self.free[cut:])
+        targets = None if self.targets is None else self.targets[cut:]
+        return SwarmSteps(self.observations[cut:], self.labels[cut:], self.free[cut:], targets)
 
 
 def collect(actor: nn.Module, teacher, config: SwarmConfig, seed: int,
-            teacher_drives: bool, bid_rounds: int = 0, bid_protocol: str = "cbaa") -> SwarmSteps:
-    """One episode: every robot's observations and the teacher's choices, world step by step;
-    driven by the teacher or by the student (its argmax, or its learned-bid auction with
-    ``bid_rounds`` > 0)."""
+            teacher_drives: bool, bid_rounds: int = 0, bid_protocol: str = "cbaa",
+            label_temperature: float = 0.0) -> SwarmSteps:
+    """One episode: every robot's observations and the teacher's choices, world step by step
+    (with ``label_temperature`` > 0 also the soft targets of the oracle's regrets, see
+    :class:`DAggerConfig`); driven by the teacher or by the student (its argmax, or its
+    learned-bid auction with ``bid_rounds`` > 0)."""
     world = SwarmWorld(config)
     world.reset(seed)
     teacher.reset(seed)
     student = ActorPolicy(actor, bid_rounds, bid_protocol)
-    observations, labels, free = [], [], []
+    observations, labels, free, targets = [], [], [], []
     while not world.done:
         obs = world.observe()
         target = teacher.act(world, None)
         observations.append(obs.copy())
         labels.append(np.array(target))
         free.append(~world.robot_bound)
+        if label_temperature:
+            rows, regrets = oracle_regrets(world)
+            soft = np.zeros((world.n_robots, config.max_tasks), np.float32)
+            soft[rows] = regret_targets(regrets, label_temperature, config.max_tasks)
+            targets.append(soft)
         world.step(target if teacher_drives else student.act(world, obs))
-    return SwarmSteps(np.stack(observations), np.stack(labels), np.stack(free))
+    return SwarmSteps(np.stack(observations), np.stack(labels), np.stack(free),
+                      np.stack(targets) if targets else None)
 
 
 def format_row(row: dict) -> str:
@@ -196,16 +218,27 @@ def descend(actor: nn.Module, epoch_losses: Callable[[], Iterable[th.Tensor]], e
     return float(np.mean(losses))
 
 
+def imitation_loss(logits: th.Tensor, learned: th.Tensor) -> th.Tensor:
+    """Mean cross-entropy of ``logits`` (F, T) on labels (F,) or on soft targets (F, T; tasks
+    of target 0 take no part)."""
+    if not learned.is_floating_point():
+        return nn.functional.cross_entropy(logits, learned)
+    log_probs = th.log_softmax(logits, -1)
+    return -th.where(learned > 0, learned * log_probs, 0.0).sum(-1).mean()
+
+
 def fit(actor: nn.Module, observations: np.ndarray, labels: np.ndarray,
         settings: DAggerConfig, optimizer: th.optim.Optimizer, rng: np.random.Generator) -> float:
-    """``settings.epochs`` passes of cross-entropy on (observation, teacher choice); mean loss."""
-    obs_t, labels_t = th.as_tensor(observations), th.as_tensor(labels, dtype=th.long)
+    """``settings.epochs`` passes of cross-entropy on (observation, teacher choice), or on
+    soft targets (``labels`` (F, max_tasks) floats, :func:`imitation_loss`); the mean loss."""
+    obs_t = th.as_tensor(observations)
+    labels_t = th.as_tensor(labels, dtype=th.float32 if labels.ndim == 2 else th.long)
 
     def epoch_losses() -> Iterator[th.Tensor]:
         order = rng.permutation(len(labels))
         for start in range(0, len(order), settings.batch_size):
             index = th.as_tensor(order[start:start + settings.batch_size])
-            yield nn.functional.cross_entropy(actor.logits(obs_t[index]), labels_t[index])
+            yield imitation_loss(actor.logits(obs_t[index]), labels_t[index])
 
     return descend(actor, epoch_losses, settings.epochs, optimizer)
 
@@ -244,7 +277,8 @@ def fit_swarms(actor: nn.Module, episodes: Sequence[SwarmSteps], settings: DAgge
                optimizer: th.optim.Optimizer, rng: np.random.Generator) -> float:
     """:func:`fit` on whole swarm steps (an actor that needs them, or the slot-contest term):
     minibatches of swarm steps (:func:`swarm_batches`), the actor run on every robot,
-    cross-entropy over the free ones (plus ``contest_weight`` times :func:`contest_loss`)."""
+    :func:`imitation_loss` over the free ones (plus ``contest_weight`` times
+    :func:`contest_loss`, on the teacher's choices)."""
 
     def epoch_losses() -> Iterator[th.Tensor]:
         for batch in swarm_batches(episodes, settings.batch_size, rng):
@@ -254,7 +288,11 @@ def fit_swarms(actor: nn.Module, episodes: Sequence[SwarmSteps], settings: DAgge
             obs = th.as_tensor(np.stack([episodes[e].observations[s] for e, s in batch]))
             labels = th.as_tensor(np.stack([episodes[e].labels[s] for e, s in batch]), dtype=th.long)
             logits = actor.logits(obs, where=free)
-            loss = nn.functional.cross_entropy(logits, labels[free])
+            if episodes[batch[0][0]].targets is None:
+                loss = imitation_loss(logits, labels[free])
+            else:
+                targets = th.as_tensor(np.stack([episodes[e].targets[s] for e, s in batch]))
+                loss = imitation_loss(logits, targets[free])
             if settings.contest_weight:
                 loss = loss + settings.contest_weight * contest_loss(logits, free, labels)
             yield loss
@@ -336,6 +374,9 @@ def dagger(actor: nn.Module, configs: Sequence[SwarmConfig], teacher: str = "ora
     settings = settings or DAggerConfig()
     if not configs:
         raise ValueError("dagger needs at least one config to collect in")
+    if settings.label_temperature and teacher != "oracle":
+        raise ValueError(f"DAggerConfig.label_temperature={settings.label_temperature!r} learns "
+                         f"the oracle's regrets: it needs teacher='oracle', not {teacher!r}")
     teacher_policy = make_heuristic(teacher)
     optimizer = th.optim.Adam(actor.parameters(), lr=settings.learning_rate)
     rng = np.random.default_rng([seed, 7])
@@ -352,7 +393,8 @@ def dagger(actor: nn.Module, configs: Sequence[SwarmConfig], teacher: str = "ora
             episode_seed = TRAINING_SEED_BASE + 1000 * seed + settings.episodes * round_index + episode
             steps = collect(actor, teacher_policy, config, episode_seed,
                             teacher_drives=round_index == 0, bid_rounds=settings.bid_rounds,
-                            bid_protocol=settings.bid_protocol)
+                            bid_protocol=settings.bid_protocol,
+                            label_temperature=settings.label_temperature)
             if whole_swarms:
                 episodes.append(steps)
             else:

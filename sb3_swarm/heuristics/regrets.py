@@ -1,0 +1,80 @@
+"""What each free robot's choice costs the oracle's plan: exact regrets of its assignment.
+
+The oracle (:class:`~sb3_swarm.heuristics.OraclePolicy`) assigns the free robots to the
+tasks' remaining slots by the largest total utility ``r_ij - d_ij / L``. The regret of robot i
+heading for task j is how much that total falls when i is held to j and every other free robot
+is re-assigned at best: 0 for the oracle's own choice, more the costlier the mistake. These are
+the oracle's values of a robot's alternatives, which its choice alone (one label) does not
+carry; imitation can learn from them (``DAggerConfig.label_temperature``).
+
+Slots of one task are alike, so the assignment is a transportation problem over M tasks (and
+an "unassigned" node when robots outnumber slots): holding i (assigned to a) to b moves one
+robot too many into b, which the best re-assignment sends back to a along the cheapest chain
+of moves ``b -> ... -> a``, each robot moved from task x to task y costing ``u_kx - u_ky``.
+So ``regret(i, b) = u_ia - u_ib + D[b, a]`` with D the all-pairs shortest chains over the
+M + 1 nodes (Floyd-Warshall): one assignment and a few (M + 1)^3 sums per step instead of
+N x M assignments. ``tests/test_regrets.py`` checks it against those assignments.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.optimize import linear_sum_assignment
+
+from sb3_swarm.envs.world import SwarmWorld
+
+
+def oracle_assignment(utility: np.ndarray, room: np.ndarray) -> np.ndarray:
+    """(F,) the task of each row of ``utility`` (F, M) in the best assignment to ``room`` (M,)
+    slots per task (at most one robot a slot, as many pairs as rows or slots allow), M for a
+    row left without a slot."""
+    slots = np.repeat(np.arange(room.size), room)
+    assigned = np.full(utility.shape[0], room.size)
+    if slots.size and utility.shape[0]:
+        rows, cols = linear_sum_assignment(utility[:, slots], maximize=True)
+        assigned[rows] = slots[cols]
+    return assigned
+
+
+def oracle_regrets(world: SwarmWorld) -> tuple[np.ndarray, np.ndarray]:
+    """The free robots (F,) and their regrets (F, M): how much the oracle's best total utility
+    falls when free robot f heads for task j and the others are re-assigned at best; 0 at the
+    oracle's choice, inf for a task without room."""
+    free = np.flatnonzero(~world.robot_bound)
+    m = world.n_tasks
+    room = np.maximum(world.capacity - world.task_bound, 0)
+    regrets = np.full((free.size, m), np.inf)
+    if not free.size or not room.any():
+        return free, regrets
+    value = np.c_[(world.reward - world.distances() / world.config.field_size)[free],
+                  np.zeros(free.size)]  # (F, M + 1): node M, unassigned, worth 0
+    assigned = oracle_assignment(value[:, :m], room)
+    own = value[np.arange(free.size), assigned]
+    move = own[:, None] - value  # robot k moved from its node to node y
+    chain = np.full((m + 1, m + 1), np.inf)
+    for node in np.unique(assigned):  # at most M + 1 nodes, one vectorized min each
+        chain[node] = move[assigned == node].min(0)
+    spare = room > np.bincount(assigned, minlength=m + 1)[:m]
+    chain[:m][spare] = np.minimum(chain[:m][spare], 0.0)  # an empty slot takes any robot
+    usable = np.r_[room > 0, free.size > room.sum()]
+    chain[~usable] = np.inf
+    chain[:, ~usable] = np.inf
+    np.fill_diagonal(chain, 0.0)
+    for via in range(m + 1):  # Floyd-Warshall
+        chain = np.minimum(chain, chain[:, via:via + 1] + chain[via:via + 1])
+    regrets = own[:, None] - value[:, :m] + chain[:m, assigned].T
+    regrets[:, room == 0] = np.inf
+    return free, np.maximum(regrets, 0.0)
+
+
+def regret_targets(regrets: np.ndarray, temperature: float, width: int) -> np.ndarray:
+    """(F, width) float32 soft targets ``softmax(-regret / temperature)`` over the tasks with
+    room (zero elsewhere and in the padding columns past M)."""
+    if not temperature > 0:
+        raise ValueError(f"temperature={temperature!r}: must be > 0")
+    logits = np.where(np.isfinite(regrets), -regrets / temperature, -np.inf)
+    targets = np.zeros((regrets.shape[0], width), np.float32)
+    if regrets.shape[0]:
+        weights = np.exp(logits - logits.max(1, keepdims=True))
+        targets[:, :regrets.shape[1]] = weights / weights.sum(1, keepdims=True)
+    return targets

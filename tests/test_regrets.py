@@ -1,0 +1,127 @@
+"""The oracle's regrets (sb3_swarm.heuristics.regrets) and DAgger on their soft targets."""
+
+import numpy as np
+import pytest
+import torch as th
+from scipy.optimize import linear_sum_assignment
+
+from sb3_swarm.envs import make_config
+from sb3_swarm.envs.world import SwarmWorld
+from sb3_swarm.heuristics import make_heuristic
+from sb3_swarm.heuristics.policies import greedy_scores
+from sb3_swarm.heuristics.regrets import oracle_regrets, regret_targets
+from sb3_swarm.imitation.dagger import DAggerConfig, collect, dagger, imitation_loss
+from tests.test_imitation import new_actor
+
+
+def forced_regrets(world):
+    """The definition, by brute force: one assignment per (free robot, task with room), the robot
+    held to one slot of the task and the others re-assigned at best."""
+    utility = greedy_scores(world, 1.0)
+    free = np.flatnonzero(~world.robot_bound)
+    room = np.maximum(world.capacity - world.task_bound, 0)
+    slots = np.repeat(np.arange(world.n_tasks), room)
+    value = utility[free][:, slots]
+
+    def best(matrix):
+        rows, cols = linear_sum_assignment(matrix, maximize=True)
+        return matrix[rows, cols].sum()
+
+    total = best(value)
+    regrets = np.full((free.size, world.n_tasks), np.inf)
+    for f in range(free.size):
+        others = np.delete(value, f, axis=0)
+        for task in np.flatnonzero(room):
+            slot = np.flatnonzero(slots == task)[0]
+            regrets[f, task] = total - value[f, slot] - best(np.delete(others, slot, axis=1))
+    return free, regrets
+
+
+def states(config, seeds, every=4):
+    """Worlds every ``every`` steps through greedy_utility episodes (robots binding as they go)."""
+    policy = make_heuristic("greedy_utility")
+    for seed in seeds:
+        world = SwarmWorld(config)
+        world.reset(seed)
+        step = 0
+        while not world.done:
+            if step % every == 0:
+                yield world
+            world.step(policy.act(world, None))
+            step += 1
+
+
+@pytest.mark.parametrize("n_robots,n_tasks", [(30, 5), (20, 8), (12, 6)])
+def test_regrets_equal_the_best_reassignment_with_the_robot_held_to_each_task(n_robots, n_tasks):
+    """Robots outnumbering the slots (N30-M5), slots outnumbering the robots (N12-M6) and both in
+    turn as robots bind: the shortest chains give what one assignment per pair gives."""
+    checked = 0
+    for world in states(make_config(n_robots=n_robots, n_tasks=n_tasks), [0, 1]):
+        free, regrets = oracle_regrets(world)
+        expected_free, expected = forced_regrets(world)
+        np.testing.assert_array_equal(free, expected_free)
+        np.testing.assert_array_equal(np.isinf(regrets), np.isinf(expected))
+        finite = np.isfinite(expected)
+        np.testing.assert_allclose(regrets[finite], expected[finite], atol=1e-9)
+        checked += int(finite.sum())
+    assert checked > 200
+
+
+def test_the_oracles_choice_costs_nothing_and_a_full_task_is_out():
+    config = make_config(n_robots=30, n_tasks=5)
+    oracle = make_heuristic("oracle")
+    for world in states(config, [2]):
+        free, regrets = oracle_regrets(world)
+        if not free.size:
+            continue
+        room = world.capacity - world.task_bound
+        assert np.isinf(regrets[:, room <= 0]).all() and (regrets[:, room > 0] >= 0).all()
+        choices = oracle.act(world, None)[free]
+        slots_exist = room[choices] > 0
+        np.testing.assert_allclose(regrets[slots_exist, choices[slots_exist]], 0.0, atol=1e-9)
+
+
+def test_regret_targets_are_a_softmax_over_the_tasks_with_room():
+    regrets = np.array([[0.0, 0.1, np.inf], [0.2, 0.2, 0.0]])
+    targets = regret_targets(regrets, 0.1, 5)
+    assert targets.shape == (2, 5) and targets.dtype == np.float32
+    np.testing.assert_allclose(targets.sum(1), 1.0, rtol=1e-6)
+    np.testing.assert_allclose(targets[0, :2], [1 / (1 + np.exp(-1)), np.exp(-1) / (1 + np.exp(-1))],
+                               rtol=1e-6)
+    assert targets[0, 2:].sum() == 0 and targets[1, 3:].sum() == 0
+    assert targets[1, 2] > targets[1, 0] == targets[1, 1]
+    with pytest.raises(ValueError, match="temperature"):
+        regret_targets(regrets, 0.0, 5)
+
+
+def test_soft_loss_on_one_hot_targets_is_the_cross_entropy():
+    logits = th.randn(7, 6, generator=th.Generator().manual_seed(0))
+    labels = th.tensor([0, 1, 5, 2, 2, 3, 4])
+    one_hot = th.nn.functional.one_hot(labels, 6).float()
+    th.testing.assert_close(imitation_loss(logits, one_hot), th.nn.functional.cross_entropy(logits, labels))
+
+
+def test_collect_keeps_the_regret_targets_beside_the_oracles_labels():
+    config = make_config(n_robots=20, n_tasks=4, max_tasks=6)
+    steps = collect(new_actor(config), make_heuristic("oracle"), config, 5, teacher_drives=True,
+                    label_temperature=0.05)
+    assert steps.targets.shape == (*steps.free.shape, 6)
+    free_targets = steps.targets[steps.free]
+    np.testing.assert_allclose(free_targets.sum(1), 1.0, rtol=1e-5)
+    assert (steps.targets[~steps.free] == 0).all() and (free_targets[:, 4:] == 0).all()
+    # the oracle's choice is a task of largest target (regret 0) wherever it has a slot for it
+    labels = steps.labels[steps.free]
+    best = free_targets.max(1)
+    assert np.mean(free_targets[np.arange(len(labels)), labels] == best) > 0.9
+    obs, learned = steps.free_rows()
+    assert learned.shape == (len(obs), 6) and learned.dtype == np.float32
+    assert steps.without_first(5).targets.shape[0] < steps.targets.shape[0]
+
+
+def test_soft_targets_need_the_oracle_and_a_temperature_of_at_least_zero():
+    config = make_config(n_robots=8, n_tasks=2)
+    with pytest.raises(ValueError, match="label_temperature"):
+        DAggerConfig(label_temperature=-0.1)
+    with pytest.raises(ValueError, match="teacher='oracle'"):
+        dagger(new_actor(config), [config], "cbaa", DAggerConfig(rounds=1, episodes=1,
+                                                                  label_temperature=0.05))
