@@ -14,7 +14,8 @@ the oracle, saved as ``...-<scope>-H.zip``; ``--seed S``: another training seed,
 ``...-seedS.zip``; ``--tied``: one round's weights for every round, ``...-<scope>-tied...``;
 ``--warm-start ZIP``: the comm actor starts as the set actor of ZIP, ``...-warm.zip``; ``--lr``:
 DAgger's learning rate; ``--contest-weight W``: DAgger's slot-contest term, ``...-contestW.zip``;
-``--label-temperature T``: soft targets from the oracle's regrets, ``...-softT.zip``).
+``--label-temperature T``: soft targets from the oracle's regrets, ``...-softT.zip``;
+``--price-weight W``: messages fitted to the oracle's task prices, ``...-priceW.zip``).
 For each model (a LIA_MADDPG zip with ``actor_arch="comm"``, labelled
 ``LABEL:PATH``):
 
@@ -80,8 +81,9 @@ def train(rounds: list[int], width: int, scope: str, budget: dict, out: str,
         shared = "-tied" if tied else ""
         contest = f"-contest{budget['contest_weight']:g}" if budget.get("contest_weight") else ""
         soft = f"-soft{budget['label_temperature']:g}" if budget.get("label_temperature") else ""
+        priced = f"-price{budget['price_weight']:g}" if budget.get("price_weight") else ""
         path = os.path.join(out, f"comm-K{k}-w{width}-{scope}{shared}{taught}{seeded}{warm}{contest}"
-                                 f"{soft}.zip")
+                                 f"{soft}{priced}.zip")
         model.save(path)
         print(f"{path}: {history[-1]['samples']} samples, loss {history[-1]['loss']:.3f}, "
               f"{time.perf_counter() - start:.0f} s, load {os.getloadavg()[0]:.1f}", flush=True)
@@ -195,6 +197,8 @@ def main() -> None:
                         help="DAggerConfig.contest_weight (saved as ...-contestW.zip)")
     parser.add_argument("--label-temperature", type=float, default=0.0,
                         help="DAggerConfig.label_temperature (saved as ...-softT.zip)")
+    parser.add_argument("--price-weight", type=float, default=0.0,
+                        help="DAggerConfig.price_weight (saved as ...-priceW.zip)")
     parser.add_argument("--out", default="runs/messages")
     parser.add_argument("--scales", nargs="+", default=["N30-M5", "N60-M10", "N100-M8", "N300-M10"])
     parser.add_argument("--scenarios", type=int, default=30)
@@ -210,7 +214,8 @@ def main() -> None:
         budget = {"rounds": args.dagger_rounds, "episodes": args.episodes, "epochs": args.epochs,
                   **({"learning_rate": args.lr} if args.lr else {}),
                   **({"contest_weight": args.contest_weight} if args.contest_weight else {}),
-                  **({"label_temperature": args.label_temperature} if args.label_temperature else {})}
+                  **({"label_temperature": args.label_temperature} if args.label_temperature else {}),
+                  **({"price_weight": args.price_weight} if args.price_weight else {})}
         train(args.train, args.width, args.scope, budget, args.out, args.teacher, args.seed,
               args.warm_start, args.tied)
     models = dict(spec.split(":", 1) for spec in args.models)

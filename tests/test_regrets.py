@@ -9,8 +9,8 @@ from sb3_swarm.envs import make_config
 from sb3_swarm.envs.world import SwarmWorld
 from sb3_swarm.heuristics import make_heuristic
 from sb3_swarm.heuristics.policies import greedy_scores
-from sb3_swarm.heuristics.regrets import oracle_regrets, regret_targets
-from sb3_swarm.imitation.dagger import DAggerConfig, collect, dagger, imitation_loss
+from sb3_swarm.heuristics.regrets import oracle_chains, oracle_prices, oracle_regrets, regret_targets
+from sb3_swarm.imitation.dagger import DAggerConfig, collect, dagger, imitation_loss, price_loss
 from tests.test_imitation import new_actor
 
 
@@ -125,3 +125,52 @@ def test_soft_targets_need_the_oracle_and_a_temperature_of_at_least_zero():
     with pytest.raises(ValueError, match="teacher='oracle'"):
         dagger(new_actor(config), [config], "cbaa", DAggerConfig(rounds=1, episodes=1,
                                                                   label_temperature=0.05))
+
+
+@pytest.mark.parametrize("n_robots,n_tasks", [(30, 5), (12, 6), (60, 10)])
+def test_prices_support_the_oracles_plan(n_robots, n_tasks):
+    """At the prices every free robot's task in the oracle's plan is one of its best net of
+    price (an unassigned robot's, worth 0 at price 0, too); a task without room has none."""
+    checked = 0
+    for world in states(make_config(n_robots=n_robots, n_tasks=n_tasks), [0, 1]):
+        prices = oracle_prices(world)
+        free, value, assigned, _ = oracle_chains(world)
+        room = world.capacity > world.task_bound
+        np.testing.assert_array_equal(np.isnan(prices), ~room)
+        if not free.size or not room.any():
+            continue
+        net = value[:, :n_tasks][:, room] - prices[room]
+        own = np.where(assigned < n_tasks, value[np.arange(free.size), assigned]
+                       - np.nan_to_num(prices, nan=0.0)[np.minimum(assigned, n_tasks - 1)], 0.0)
+        assert (own[:, None] >= net - 1e-9).all()
+        checked += free.size
+    assert checked > 100
+
+
+def test_price_loss_ignores_a_common_constant_and_the_tasks_without_room():
+    prices = th.tensor([[0.3, np.nan, -0.2, 0.5], [0.0, 0.1, np.nan, np.nan]])
+    exact = th.nan_to_num(prices) + th.tensor([[2.0], [-1.0]]) + th.tensor([[0, 9.0, 0, 0], [0, 0, 5.0, 7.0]])
+    assert price_loss(exact, prices).item() == pytest.approx(0.0, abs=1e-12)
+    swapped = exact[:, [2, 1, 0, 3]]
+    assert price_loss(swapped, prices).item() > 0.05
+
+
+def test_collect_keeps_the_oracles_prices_which_support_its_labels():
+    config = make_config(n_robots=20, n_tasks=4, max_tasks=6)
+    steps = collect(new_actor(config), make_heuristic("oracle"), config, 6, teacher_drives=True,
+                    prices=True)
+    assert steps.prices.shape == (len(steps.free), 6) and np.isnan(steps.prices[:, 4:]).all()
+    world = SwarmWorld(config)
+    world.reset(6)
+    for step in range(len(steps.free)):
+        np.testing.assert_array_equal(steps.prices[step, :4], oracle_prices(world).astype(np.float32))
+        world.step(steps.labels[step])
+    assert steps.without_first(5).prices.shape[0] < steps.prices.shape[0]
+
+
+def test_price_weight_needs_per_task_messages():
+    config = make_config(n_robots=8, n_tasks=2)
+    with pytest.raises(ValueError, match="per-task messages"):
+        dagger(new_actor(config), [config], "oracle", DAggerConfig(rounds=1, episodes=1, price_weight=1.0))
+    with pytest.raises(ValueError, match="price_weight"):
+        DAggerConfig(price_weight=-1.0)

@@ -92,16 +92,18 @@ class SwarmActor(nn.Module):
         self.net = ResidualMLP(in_dim, out_dim, hidden, n_hidden, normalization)
 
     def logits(self, obs: th.Tensor, per_task: th.Tensor | None = None,
-               where: th.Tensor | None = None) -> th.Tensor:
+               where: th.Tensor | None = None, state: th.Tensor | None = None) -> th.Tensor:
         """(..., max_tasks) logits, ``-inf`` on padded task slots; ``per_task``: the view's
         :meth:`~ObservationView.per_task` of ``obs`` where the caller has it already;
         ``where`` (a bool mask of ``obs``' leading dimensions): only those robots' logits,
-        (F, max_tasks) (a ``comm`` actor still exchanges messages between all robots)."""
+        (F, max_tasks) (a ``comm`` actor still exchanges messages between all robots);
+        ``state``: a ``comm`` actor's ``messages(obs, per_task)`` where the caller has it."""
         if self.arch == "mlp":
             obs = obs if where is None else obs[where]
             return self.net(obs).masked_fill(~self.view.valid_tasks(obs), float("-inf"))
         per_task = self.view.per_task(obs) if per_task is None else per_task
-        state = self.messages(obs, per_task) if self.arch == "comm" else None
+        if self.arch == "comm" and state is None:
+            state = self.messages(obs, per_task)
         if where is not None:
             obs, per_task = obs[where], per_task[where]
             state = None if state is None else state[where]

@@ -36,18 +36,16 @@ def oracle_assignment(utility: np.ndarray, room: np.ndarray) -> np.ndarray:
     return assigned
 
 
-def oracle_regrets(world: SwarmWorld) -> tuple[np.ndarray, np.ndarray]:
-    """The free robots (F,) and their regrets (F, M): how much the oracle's best total utility
-    falls when free robot f heads for task j and the others are re-assigned at best; 0 at the
-    oracle's choice, inf for a task without room."""
+def oracle_chains(world: SwarmWorld) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The oracle's plan as a transportation problem: the free robots (F,), their utilities
+    (F, M + 1; column M, "unassigned", worth 0), their nodes in the best assignment (F,; M for
+    none) and the cheapest chains of moves between the nodes (M + 1, M + 1; inf between nodes
+    that cannot take a robot: tasks without room, and "unassigned" when every robot has a slot)."""
     free = np.flatnonzero(~world.robot_bound)
     m = world.n_tasks
     room = np.maximum(world.capacity - world.task_bound, 0)
-    regrets = np.full((free.size, m), np.inf)
-    if not free.size or not room.any():
-        return free, regrets
     value = np.c_[(world.reward - world.distances() / world.config.field_size)[free],
-                  np.zeros(free.size)]  # (F, M + 1): node M, unassigned, worth 0
+                  np.zeros(free.size)]
     assigned = oracle_assignment(value[:, :m], room)
     own = value[np.arange(free.size), assigned]
     move = own[:, None] - value  # robot k moved from its node to node y
@@ -62,9 +60,36 @@ def oracle_regrets(world: SwarmWorld) -> tuple[np.ndarray, np.ndarray]:
     np.fill_diagonal(chain, 0.0)
     for via in range(m + 1):  # Floyd-Warshall
         chain = np.minimum(chain, chain[:, via:via + 1] + chain[via:via + 1])
-    regrets = own[:, None] - value[:, :m] + chain[:m, assigned].T
-    regrets[:, room == 0] = np.inf
+    return free, value, assigned, chain
+
+
+def oracle_regrets(world: SwarmWorld) -> tuple[np.ndarray, np.ndarray]:
+    """The free robots (F,) and their regrets (F, M): how much the oracle's best total utility
+    falls when free robot f heads for task j and the others are re-assigned at best; 0 at the
+    oracle's choice, inf for a task without room."""
+    m = world.n_tasks
+    free, value, assigned, chain = oracle_chains(world)
+    regrets = value[np.arange(free.size), assigned][:, None] - value[:, :m] + chain[:m, assigned].T
+    regrets[:, world.capacity <= world.task_bound] = np.inf
     return free, np.maximum(regrets, 0.0)
+
+
+def oracle_prices(world: SwarmWorld) -> np.ndarray:
+    """(M,) task prices that support the oracle's plan: every free robot's assigned task is one
+    of largest ``utility - price`` (a robot left without a slot: none above 0), up to a common
+    constant (the lowest such prices with that constant); NaN for a task without room.
+    Robots that each take their best task at these prices, with no other coordination, agree
+    with the oracle on 92-95 % of the free robots (benchmarks/RESULTS.md, session 14)."""
+    m = world.n_tasks
+    room = np.maximum(world.capacity - world.task_bound, 0)
+    prices = np.full(m, np.nan)
+    free, _, _, chain = oracle_chains(world)
+    if not free.size or not room.any():
+        return prices
+    has_room = room > 0
+    root = m if free.size > room.sum() else int(np.flatnonzero(has_room)[0])
+    prices[has_room] = -chain[root, :m][has_room]
+    return prices
 
 
 def regret_targets(regrets: np.ndarray, temperature: float, width: int) -> np.ndarray:
