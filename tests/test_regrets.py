@@ -10,8 +10,16 @@ from sb3_swarm.envs.world import SwarmWorld
 from sb3_swarm.heuristics import make_heuristic
 from sb3_swarm.heuristics.policies import greedy_scores
 from sb3_swarm.heuristics.regrets import oracle_chains, oracle_prices, oracle_regrets, regret_targets
-from sb3_swarm.imitation.dagger import DAggerConfig, collect, dagger, imitation_loss, price_loss
+from sb3_swarm.imitation.dagger import (
+    DAggerConfig,
+    collect,
+    dagger,
+    fit_swarms,
+    imitation_loss,
+    price_loss,
+)
 from tests.test_imitation import new_actor
+from tests.test_messages import comm_actor
 
 
 def forced_regrets(world):
@@ -94,11 +102,16 @@ def test_regret_targets_are_a_softmax_over_the_tasks_with_room():
         regret_targets(regrets, 0.0, 5)
 
 
-def test_soft_loss_on_one_hot_targets_is_the_cross_entropy():
+def test_soft_loss_is_the_cross_entropy_on_the_targets():
     logits = th.randn(7, 6, generator=th.Generator().manual_seed(0))
     labels = th.tensor([0, 1, 5, 2, 2, 3, 4])
     one_hot = th.nn.functional.one_hot(labels, 6).float()
     th.testing.assert_close(imitation_loss(logits, one_hot), th.nn.functional.cross_entropy(logits, labels))
+    soft = th.zeros(7, 6)
+    soft[:, 0], soft[:, 3] = 0.75, 0.25
+    logits[:, 5] = -1e8  # a masked task slot of target 0 takes no part
+    expected = -(0.75 * th.log_softmax(logits, -1)[:, 0] + 0.25 * th.log_softmax(logits, -1)[:, 3]).mean()
+    th.testing.assert_close(imitation_loss(logits, soft), expected)
 
 
 def test_collect_keeps_the_regret_targets_beside_the_oracles_labels():
@@ -174,3 +187,33 @@ def test_price_weight_needs_per_task_messages():
         dagger(new_actor(config), [config], "oracle", DAggerConfig(rounds=1, episodes=1, price_weight=1.0))
     with pytest.raises(ValueError, match="price_weight"):
         DAggerConfig(price_weight=-1.0)
+
+
+def test_the_price_term_fits_a_readout_of_the_message_states_to_the_prices():
+    """fit_swarms with a price head: its error on the episode's prices falls to under half
+    (the messages and the readout learn them); without the term the untouched head stays."""
+    config = make_config(n_robots=20, n_tasks=4)
+    steps = collect(new_actor(config), make_heuristic("oracle"), config, 3, teacher_drives=True,
+                    prices=True)
+
+    def head_error(actor, head):
+        with th.no_grad():
+            obs = th.as_tensor(steps.observations)
+            free = th.as_tensor(steps.free)
+            state = actor.messages(obs, actor.view.per_task(obs))
+            prices = th.as_tensor(steps.prices)[:, None].expand(*free.shape, -1)[free]
+            return price_loss(head(state[free])[..., 0], prices).item()
+
+    errors = {}
+    for weight in (0.0, 50.0):
+        actor = comm_actor(config, scope="task")
+        th.manual_seed(1)
+        head = th.nn.Linear(actor.messages.hidden, 1)
+        before = head_error(actor, head)
+        optimizer = th.optim.Adam([*actor.parameters(), *head.parameters()], lr=3e-3)
+        settings = DAggerConfig(epochs=10, batch_size=256, price_weight=weight)
+        fit_swarms(actor, [steps], settings, optimizer, np.random.default_rng(0), head)
+        errors[weight] = (before, head_error(actor, head))
+    before, after = errors[50.0]
+    assert after < 0.5 * before, errors
+    assert errors[0.0][1] > 0.8 * errors[0.0][0], errors

@@ -79,7 +79,7 @@ def oracle_prices(world: SwarmWorld) -> np.ndarray:
     of largest ``utility - price`` (a robot left without a slot: none above 0), up to a common
     constant (the lowest such prices with that constant); NaN for a task without room.
     Robots that each take their best task at these prices, with no other coordination, agree
-    with the oracle on 92-95 % of the free robots (benchmarks/RESULTS.md, session 14)."""
+    with the oracle on 91-97 % of the free robots (`benchmarks/price_takers.py`)."""
     m = world.n_tasks
     room = np.maximum(world.capacity - world.task_bound, 0)
     prices = np.full(m, np.nan)

@@ -119,7 +119,7 @@ class DAggerConfig:
         each robot's mean error over the tasks with room, since prices are set up to a
         constant), so that the messages learn to carry what the swarm's plan prices each
         task at: robots taking their best task at those prices agree with the oracle on
-        92-95 % of free robots (0: off).
+        91-97 % of free robots (0: off).
     """
 
     rounds: int = 3
