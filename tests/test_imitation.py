@@ -18,10 +18,10 @@ from sb3_swarm.imitation.dagger import (
     agreement,
     bid_choices,
     collect,
-    contest_loss,
     dagger,
     imitate,
 )
+from sb3_swarm.imitation.losses import contest_loss
 from sb3_swarm.storage.metadata import config_for_model
 
 

@@ -10,14 +10,8 @@ from sb3_swarm.envs.world import SwarmWorld
 from sb3_swarm.heuristics import make_heuristic
 from sb3_swarm.heuristics.policies import greedy_scores
 from sb3_swarm.heuristics.regrets import oracle_chains, oracle_prices, oracle_regrets, regret_targets
-from sb3_swarm.imitation.dagger import (
-    DAggerConfig,
-    collect,
-    dagger,
-    fit_swarms,
-    imitation_loss,
-    price_loss,
-)
+from sb3_swarm.imitation.dagger import DAggerConfig, collect, dagger, fit_swarms
+from sb3_swarm.imitation.losses import imitation_loss, price_loss
 from tests.test_imitation import new_actor
 from tests.test_messages import comm_actor
 

@@ -1,0 +1,43 @@
+"""The losses DAgger fits (:mod:`sb3_swarm.imitation.dagger`): the imitation cross-entropy on
+the teacher's choices or on soft targets, the slot-contest term and the price term."""
+
+from __future__ import annotations
+
+import torch as th
+from torch import nn
+
+from sb3_swarm.common.torch_layers import MASKED_LOGIT
+
+
+def imitation_loss(logits: th.Tensor, learned: th.Tensor) -> th.Tensor:
+    """Mean cross-entropy of ``logits`` (F, T) on labels (F,) or on soft targets (F, T; tasks
+    of target 0 take no part)."""
+    if not learned.is_floating_point():
+        return nn.functional.cross_entropy(logits, learned)
+    log_probs = th.log_softmax(logits, -1)
+    return -th.where(learned > 0, learned * log_probs, 0.0).sum(-1).mean()
+
+
+def contest_loss(logits: th.Tensor, free: th.Tensor, labels: th.Tensor) -> th.Tensor:
+    """The slot-contest term of :class:`~sb3_swarm.imitation.dagger.DAggerConfig`: each free
+    robot's bids (log-softmax of its ``logits`` (F, T), the free robots' of ``free`` (B, N)),
+    and for every robot the cross-entropy, over the free robots of its swarm step, of the bids
+    on its label's task (``labels`` (B, N)): the teacher's assignee of a task should outbid its
+    rivals for it."""
+    bids = th.log_softmax(logits, -1)
+    bids = bids.masked_fill(~th.isfinite(bids), MASKED_LOGIT)
+    table = bids.new_full((*free.shape, bids.shape[-1]), MASKED_LOGIT)
+    table = table.index_put(free.nonzero(as_tuple=True), bids)
+    contest = th.log_softmax(table, dim=1)  # over the robots of each swarm step
+    return -contest[free].gather(-1, labels[free][:, None]).mean()
+
+
+def price_loss(predicted: th.Tensor, prices: th.Tensor) -> th.Tensor:
+    """The price term of :class:`~sb3_swarm.imitation.dagger.DAggerConfig`: mean squared
+    error of ``predicted`` (F, T) against ``prices`` (F, T; NaN for a task without room) after
+    removing each row's mean error over its tasks with room (prices are set up to a constant)."""
+    known = th.isfinite(prices)
+    error = th.where(known, predicted - prices.nan_to_num(), 0.0)
+    count = known.sum(-1, keepdim=True).clamp_min(1)
+    centred = th.where(known, error - error.sum(-1, keepdim=True) / count, 0.0)
+    return (centred.square().sum(-1) / count[:, 0]).mean()
