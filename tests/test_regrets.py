@@ -94,6 +94,8 @@ def test_regret_targets_are_a_softmax_over_the_tasks_with_room():
     assert targets[1, 2] > targets[1, 0] == targets[1, 1]
     with pytest.raises(ValueError, match="temperature"):
         regret_targets(regrets, 0.0, 5)
+    no_room = regret_targets(np.array([[np.inf, np.inf], [0.0, np.inf]]), 0.1, 3)
+    np.testing.assert_array_equal(no_room, [[0, 0, 0], [1, 0, 0]])
 
 
 def test_soft_loss_is_the_cross_entropy_on_the_targets():

@@ -94,12 +94,15 @@ def oracle_prices(world: SwarmWorld) -> np.ndarray:
 
 def regret_targets(regrets: np.ndarray, temperature: float, width: int) -> np.ndarray:
     """(F, width) float32 soft targets ``softmax(-regret / temperature)`` over the tasks with
-    room (zero elsewhere and in the padding columns past M)."""
+    room (zero elsewhere, in the padding columns past M, and in the rows of robots for which no
+    task has room)."""
     if not temperature > 0:
         raise ValueError(f"temperature={temperature!r}: must be > 0")
-    logits = np.where(np.isfinite(regrets), -regrets / temperature, -np.inf)
+    finite = np.isfinite(regrets)
+    some = finite.any(1)
+    logits = np.where(finite, -regrets / temperature, -np.inf)[some]
     targets = np.zeros((regrets.shape[0], width), np.float32)
-    if regrets.shape[0]:
+    if some.any():
         weights = np.exp(logits - logits.max(1, keepdims=True))
-        targets[:, :regrets.shape[1]] = weights / weights.sum(1, keepdims=True)
+        targets[some, :regrets.shape[1]] = weights / weights.sum(1, keepdims=True)
     return targets
