@@ -54,6 +54,8 @@ from sb3_swarm.storage.metadata import preset_configs
 
 CBAA_ROUNDS = 10
 RECIPE = "zoo_configs/lia_maddpg_comm.yml"
+#: DAgger's optional terms as flags (``--contest-weight W``) and file-name suffixes (``-contestW``).
+DAGGER_TERMS = {"contest_weight": "contest", "label_temperature": "soft", "price_weight": "price"}
 
 
 def train(rounds: list[int], width: int, scope: str, budget: dict, out: str,
@@ -79,11 +81,9 @@ def train(rounds: list[int], width: int, scope: str, budget: dict, out: str,
         seeded = f"-seed{seed}" if seed else ""
         warm = "-warm" if warm_start else ""
         shared = "-tied" if tied else ""
-        contest = f"-contest{budget['contest_weight']:g}" if budget.get("contest_weight") else ""
-        soft = f"-soft{budget['label_temperature']:g}" if budget.get("label_temperature") else ""
-        priced = f"-price{budget['price_weight']:g}" if budget.get("price_weight") else ""
-        path = os.path.join(out, f"comm-K{k}-w{width}-{scope}{shared}{taught}{seeded}{warm}{contest}"
-                                 f"{soft}{priced}.zip")
+        terms = "".join(f"-{suffix}{budget[name]:g}" for name, suffix in DAGGER_TERMS.items()
+                        if budget.get(name))
+        path = os.path.join(out, f"comm-K{k}-w{width}-{scope}{shared}{taught}{seeded}{warm}{terms}.zip")
         model.save(path)
         print(f"{path}: {history[-1]['samples']} samples, loss {history[-1]['loss']:.3f}, "
               f"{time.perf_counter() - start:.0f} s, load {os.getloadavg()[0]:.1f}", flush=True)
@@ -193,12 +193,9 @@ def main() -> None:
                         help="start the comm actor from this set actor (saved as ...-warm.zip)")
     parser.add_argument("--tied", action="store_true", help="one round's weights for every round")
     parser.add_argument("--lr", type=float, default=None, help="DAgger learning rate (default 1e-3)")
-    parser.add_argument("--contest-weight", type=float, default=0.0,
-                        help="DAggerConfig.contest_weight (saved as ...-contestW.zip)")
-    parser.add_argument("--label-temperature", type=float, default=0.0,
-                        help="DAggerConfig.label_temperature (saved as ...-softT.zip)")
-    parser.add_argument("--price-weight", type=float, default=0.0,
-                        help="DAggerConfig.price_weight (saved as ...-priceW.zip)")
+    for name, suffix in DAGGER_TERMS.items():
+        parser.add_argument("--" + name.replace("_", "-"), type=float, default=0.0,
+                            help=f"DAggerConfig.{name} (saved as ...-{suffix}X.zip)")
     parser.add_argument("--out", default="runs/messages")
     parser.add_argument("--scales", nargs="+", default=["N30-M5", "N60-M10", "N100-M8", "N300-M10"])
     parser.add_argument("--scenarios", type=int, default=30)
@@ -213,9 +210,7 @@ def main() -> None:
     if args.train:
         budget = {"rounds": args.dagger_rounds, "episodes": args.episodes, "epochs": args.epochs,
                   **({"learning_rate": args.lr} if args.lr else {}),
-                  **({"contest_weight": args.contest_weight} if args.contest_weight else {}),
-                  **({"label_temperature": args.label_temperature} if args.label_temperature else {}),
-                  **({"price_weight": args.price_weight} if args.price_weight else {})}
+                  **{name: getattr(args, name) for name in DAGGER_TERMS if getattr(args, name)}}
         train(args.train, args.width, args.scope, budget, args.out, args.teacher, args.seed,
               args.warm_start, args.tied)
     models = dict(spec.split(":", 1) for spec in args.models)

@@ -5,9 +5,9 @@ from __future__ import annotations
 from typing import Protocol
 
 import numpy as np
+from scipy.optimize import linear_sum_assignment
 
 from sb3_swarm.envs.world import SwarmWorld
-from sb3_swarm.heuristics.regrets import oracle_assignment
 
 
 class SwarmPolicy(Protocol):
@@ -79,6 +79,18 @@ class GreedyPolicy:
     def act(self, world: SwarmWorld, obs: np.ndarray | None) -> np.ndarray:
         choices = np.argmax(greedy_scores(world, self.weight(world)), axis=1)
         return keep_bound_targets(world, choices)
+
+
+def oracle_assignment(utility: np.ndarray, room: np.ndarray) -> np.ndarray:
+    """(F,) the task of each row of ``utility`` (F, M) in the best assignment to ``room`` (M,)
+    slots per task (at most one robot a slot, as many pairs as rows or slots allow), M for a
+    row left without a slot."""
+    slots = np.repeat(np.arange(room.size), room)
+    assigned = np.full(utility.shape[0], room.size)
+    if slots.size and utility.shape[0]:
+        rows, cols = linear_sum_assignment(utility[:, slots], maximize=True)
+        assigned[rows] = slots[cols]
+    return assigned
 
 
 class OraclePolicy:

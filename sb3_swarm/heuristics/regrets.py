@@ -19,21 +19,9 @@ N x M assignments. ``tests/test_regrets.py`` checks it against those assignments
 from __future__ import annotations
 
 import numpy as np
-from scipy.optimize import linear_sum_assignment
 
 from sb3_swarm.envs.world import SwarmWorld
-
-
-def oracle_assignment(utility: np.ndarray, room: np.ndarray) -> np.ndarray:
-    """(F,) the task of each row of ``utility`` (F, M) in the best assignment to ``room`` (M,)
-    slots per task (at most one robot a slot, as many pairs as rows or slots allow), M for a
-    row left without a slot."""
-    slots = np.repeat(np.arange(room.size), room)
-    assigned = np.full(utility.shape[0], room.size)
-    if slots.size and utility.shape[0]:
-        rows, cols = linear_sum_assignment(utility[:, slots], maximize=True)
-        assigned[rows] = slots[cols]
-    return assigned
+from sb3_swarm.heuristics.policies import greedy_scores, oracle_assignment
 
 
 def oracle_chains(world: SwarmWorld) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -44,8 +32,7 @@ def oracle_chains(world: SwarmWorld) -> tuple[np.ndarray, np.ndarray, np.ndarray
     free = np.flatnonzero(~world.robot_bound)
     m = world.n_tasks
     room = np.maximum(world.capacity - world.task_bound, 0)
-    value = np.c_[(world.reward - world.distances() / world.config.field_size)[free],
-                  np.zeros(free.size)]
+    value = np.c_[greedy_scores(world, 1.0)[free], np.zeros(free.size)]
     assigned = oracle_assignment(value[:, :m], room)
     own = value[np.arange(free.size), assigned]
     move = own[:, None] - value  # robot k moved from its node to node y

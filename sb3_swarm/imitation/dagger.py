@@ -144,9 +144,7 @@ class DAggerConfig:
         if self.bid_protocol not in BID_PROTOCOLS:
             raise ValueError(f"DAggerConfig.bid_protocol={self.bid_protocol!r}: must be one of "
                              f"{BID_PROTOCOLS}")
-        if isinstance(self.contest_weight, bool) or not self.contest_weight >= 0:
-            raise ValueError(f"DAggerConfig.contest_weight={self.contest_weight!r}: must be >= 0")
-        for name in ("label_temperature", "price_weight"):
+        for name in ("contest_weight", "label_temperature", "price_weight"):
             value = getattr(self, name)
             if isinstance(value, bool) or not value >= 0:
                 raise ValueError(f"DAggerConfig.{name}={value!r}: must be >= 0")
