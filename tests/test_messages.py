@@ -16,7 +16,7 @@ from sb3_swarm.heuristics import make_heuristic
 from sb3_swarm.imitation import warm_start_comm
 from sb3_swarm.imitation.dagger import DAggerConfig, agreement, dagger
 
-SCOPES = ["robot", "task"]
+SCOPES = ["robot", "task", "price"]
 
 
 def view_of(config):
@@ -129,7 +129,7 @@ def test_messages_carry_what_only_a_neighbour_observes(scope):
         else:
             assert moved[hears_j].all()
             assert actor.messages.floats_sent(config.n_tasks) == rounds * 8 * (
-                config.n_tasks if scope == "task" else 1)
+                1 if scope == "robot" else config.n_tasks)
         if rounds == 1:
             assert not moved[~hears_j & (th.arange(config.n_robots) != j)].any()
 

@@ -213,3 +213,31 @@ def test_the_price_term_fits_a_readout_of_the_message_states_to_the_prices():
     before, after = errors[50.0]
     assert after < 0.5 * before, errors
     assert errors[0.0][1] > 0.8 * errors[0.0][0], errors
+
+
+def test_price_messages_learn_the_prices_in_every_round():
+    """message_scope="price": the price term fits every round's own estimates (no readout);
+    the last round's error falls to under half with it and stays without it."""
+    config = make_config(n_robots=20, n_tasks=4)
+    steps = collect(new_actor(config), make_heuristic("oracle"), config, 3, teacher_drives=True,
+                    prices=True)
+
+    def last_round_error(actor):
+        with th.no_grad():
+            obs = th.as_tensor(steps.observations)
+            free = th.as_tensor(steps.free)
+            prices = th.as_tensor(steps.prices)[:, None].expand(*free.shape, -1)[free]
+            _, vectors = actor.messages.rounds_of(obs)
+            return price_loss(vectors[-1][free][..., 0], prices).item()
+
+    errors = {}
+    for weight in (0.0, 50.0):
+        actor = comm_actor(config, rounds=3, scope="price")
+        before = last_round_error(actor)
+        optimizer = th.optim.Adam(actor.parameters(), lr=3e-3)
+        settings = DAggerConfig(epochs=10, batch_size=256, price_weight=weight)
+        fit_swarms(actor, [steps], settings, optimizer, np.random.default_rng(0))
+        errors[weight] = (before, last_round_error(actor))
+    before, after = errors[50.0]
+    assert after < 0.5 * before, errors
+    assert errors[0.0][1] > 0.5 * errors[0.0][0], errors

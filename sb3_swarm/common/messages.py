@@ -9,7 +9,9 @@ policy needs every robot of each swarm copy in one batch, and nothing else.
 The state is one vector per robot (``scope="robot"``) or one per robot and task slot
 (``scope="task"``: a robot sends one message per task, and the receiver folds the messages
 about task j into its state for task j; task slots are the world's task indices, the same
-for every robot of a swarm).
+for every robot of a swarm). ``scope="price"`` keeps per task only a short vector whose first
+float is the robot's estimate of the task's price, rounds updating it from the neighbours'
+vectors and the robot's own utilities net of it, as an auction does (:class:`PriceRound`).
 """
 
 from __future__ import annotations
@@ -21,7 +23,7 @@ from sb3_swarm.common.observation import ObservationView
 
 #: Neighbour features read beside each received message: relative position and velocity.
 MOTION = ("rel_x", "rel_y", "rel_vx", "rel_vy")
-MESSAGE_SCOPES = ("robot", "task")
+MESSAGE_SCOPES = ("robot", "task", "price")
 
 
 def masked_mean_max(values: th.Tensor, valid: th.Tensor, dim: int) -> th.Tensor:
@@ -104,6 +106,31 @@ class TaskMessageRound(nn.Module):
         return h + self.update(th.cat([h, pooled, summary], -1))
 
 
+class PriceRound(nn.Module):
+    """One round of price messages: robot j sends its vector ``s_jt`` (``width`` floats, the
+    first its price estimate ``p_jt``) for every task t; robot i updates ``s_it <- s_it +
+    MLP(s_it, mean and max of its valid neighbours' s_jt, its net utility u_it - p_it and its
+    demand softmax_t((u_it - p_it) / 0.1) over its valid tasks, context_it)`` with
+    ``context_it`` a fixed embedding of its own features for t (computed once per step). The
+    update is the same for every task slot, so it transfers across ``M``."""
+
+    def __init__(self, hidden: int, width: int) -> None:
+        super().__init__()
+        self.state = nn.Linear(3 * width + 2, hidden)
+        self.update = nn.Sequential(nn.LayerNorm(hidden), nn.ReLU(), nn.Linear(hidden, width))
+
+    def forward(self, s: th.Tensor, context: th.Tensor, utility: th.Tensor, rows: th.Tensor,
+                valid: th.Tensor, valid_tasks: th.Tensor) -> th.Tensor:
+        """``s`` (B, R, T, width), ``context`` (B, R, T, hidden), ``utility`` / ``valid_tasks``
+        (B, R, T), ``rows`` / ``valid`` (B, R, alpha)."""
+        neighbours = masked_mean_max(gather_rows(s, rows), valid, dim=2)  # (B, R, T, 2 width)
+        net = (utility - s[..., 0]).masked_fill(~valid_tasks, float("-inf"))
+        demand = th.softmax(net / 0.1, -1).nan_to_num()
+        net = th.where(valid_tasks, net, 0.0)
+        inputs = th.cat([s, neighbours, net[..., None], demand[..., None]], -1)
+        return s + self.update(self.state(inputs) + context)
+
+
 class MessagePassing(nn.Module):
     """A robot's state after ``rounds`` rounds of learned messages with its observed neighbours.
 
@@ -128,7 +155,9 @@ class MessagePassing(nn.Module):
         Floats in each message: a robot sends ``rounds * message_width`` floats per step
         (``scope="task"``: ``rounds * n_tasks * message_width``).
     scope
-        ``"robot"`` (one state and message per robot) or ``"task"`` (one per task slot).
+        ``"robot"`` (one state and message per robot), ``"task"`` (one per task slot) or
+        ``"price"`` (per task slot a ``message_width`` vector led by a price estimate,
+        :class:`PriceRound`; the state is ``h0`` per task beside it).
     tied
         One round's weights for every round (a learned update applied ``rounds`` times, as an
         auction repeats its rule) instead of weights of its own per round.
@@ -147,45 +176,68 @@ class MessagePassing(nn.Module):
         self.view, self.hidden, self.message_width, self.scope = view, hidden, message_width, scope
         self.task_embed = nn.Sequential(nn.Linear(view.per_task_input, hidden), nn.ReLU(),
                                         nn.Linear(hidden, hidden), nn.ReLU())
-        inputs = view.self_width + 2 * hidden + (hidden if scope == "task" else 0)
+        inputs = view.self_width + 2 * hidden + (0 if scope == "robot" else hidden)
         self.initial = nn.Sequential(nn.Linear(inputs, hidden), nn.LayerNorm(hidden), nn.ReLU(),
                                      nn.Linear(hidden, hidden))
-        round_class = MessageRound if scope == "robot" else TaskMessageRound
+        round_class = {"robot": MessageRound, "task": TaskMessageRound, "price": PriceRound}[scope]
         self.n_rounds, self.tied = rounds, tied
         own_weights = min(rounds, 1) if tied else rounds
         self.rounds = nn.ModuleList([round_class(hidden, message_width) for _ in range(own_weights)])
+        #: Floats of a robot's state (per task slot with ``scope`` "task" or "price").
+        self.state_width = hidden + (message_width if scope == "price" else 0)
+        if scope == "price":
+            self.start = nn.Linear(hidden, message_width)
+            self.context = nn.Linear(hidden, hidden)
 
     def floats_sent(self, n_tasks: int) -> int:
         """Floats each robot sends per decision step among ``n_tasks`` tasks."""
-        return self.n_rounds * self.message_width * (n_tasks if self.scope == "task" else 1)
+        return self.n_rounds * self.message_width * (1 if self.scope == "robot" else n_tasks)
 
     def initial_state(self, obs: th.Tensor, per_task: th.Tensor) -> th.Tensor:
-        """``h0``: (..., R, hidden), or (..., R, T, hidden) with ``scope="task"``."""
+        """``h0``: (..., R, hidden), or (..., R, T, hidden) with per-task scopes."""
         embedded = self.task_embed(per_task)
         valid_tasks = self.view.valid_tasks(obs)
         own = th.cat([self.view.self_block(obs), masked_mean_max(embedded, valid_tasks, dim=-2)], -1)
-        if self.scope == "task":
+        if self.scope != "robot":
             own = th.cat([own[..., None, :].expand(*embedded.shape[:-1], -1), embedded], -1)
         return self.initial(own)
 
     def forward(self, obs: th.Tensor, per_task: th.Tensor | None = None) -> th.Tensor:
-        """Every robot's state (:meth:`initial_state`'s shape) from (..., R, obs_dim)
+        """Every robot's state (``scope="price"``: ``h0`` and the last round's price vectors,
+        (..., R, T, state_width); else :meth:`initial_state`'s shape) from (..., R, obs_dim)
         observations of whole swarms (``per_task``: the view's per-task features of ``obs``)."""
+        h, vectors = self.rounds_of(obs, per_task)
+        return th.cat([h, vectors[-1]], -1) if self.scope == "price" else h
+
+    def rounds_of(self, obs: th.Tensor, per_task: th.Tensor | None = None
+                  ) -> tuple[th.Tensor, list[th.Tensor]]:
+        """The state and, with ``scope="price"``, the price vectors (..., R, T, message_width)
+        before the first round and after each (else an empty list)."""
         if obs.dim() < 2:
             raise ValueError(f"learned messages need the observations of whole swarms, "
                              f"(..., robots, obs_dim); got shape {tuple(obs.shape)}")
         view = self.view
         per_task = view.per_task(obs) if per_task is None else per_task
         h = self.initial_state(obs, per_task)
+        vectors = [self.start(h)] if self.scope == "price" else []
         if not self.n_rounds:
-            return h
+            return h, vectors
         lead, n = obs.shape[:-2], obs.shape[-2]
         rows = view.neighbor_rows(obs).reshape(-1, n, view.alpha)
+        valid_tasks = view.valid_tasks(obs).reshape(-1, n, view.max_tasks)
+        if self.scope == "price":
+            context = self.context(h).reshape(-1, *h.shape[len(lead):])
+            tasks = view.tasks(obs).reshape(*rows.shape[:2], view.max_tasks, -1)
+            utility = tasks[..., view.task_feature("reward")] - tasks[..., view.task_feature("distance")]
+            for k in range(self.n_rounds):
+                s = vectors[-1].reshape(context.shape[:-1] + (-1,))
+                s = self.rounds[0 if self.tied else k](s, context, utility, rows, rows >= 0, valid_tasks)
+                vectors.append(s.reshape(vectors[0].shape))
+            return h, vectors
         neigh = view.neighbors(obs).reshape(*rows.shape, -1)
         motion = th.stack([view.neighbor_feature(neigh, name) for name in MOTION], -1)
-        valid_tasks = view.valid_tasks(obs).reshape(-1, n, view.max_tasks)
         shape = h.shape
         h = h.reshape(-1, *shape[len(lead):])
         for k in range(self.n_rounds):
             h = self.rounds[0 if self.tied else k](h, rows, motion, rows >= 0, valid_tasks)
-        return h.reshape(shape)
+        return h.reshape(shape), vectors

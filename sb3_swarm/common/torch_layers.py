@@ -63,8 +63,8 @@ class SwarmActor(nn.Module):
     the paper's flat network on the whole observation; ``arch="comm"`` scores every task on
     what ``set`` reads and the robot's state after ``comm_rounds`` rounds of learned messages
     of ``message_width`` floats with its observed neighbours (:class:`MessagePassing`; its
-    state for that task with ``message_scope="task"``; one round's weights for all of them with
-    ``message_tied``). A ``comm`` actor needs whole swarms
+    state for that task with ``message_scope`` ``"task"`` or ``"price"``; one round's
+    weights for all of them with ``message_tied``). A ``comm`` actor needs whole swarms
     (``needs_whole_swarm``): the observations of every robot of each swarm copy, (R, obs_dim)
     or (B, R, obs_dim); ``comm_rounds=0`` makes it a message-free ``set`` actor with an
     encoder of the robot's own observation beside it.
@@ -88,7 +88,7 @@ class SwarmActor(nn.Module):
             width = hidden if message_scope == "robot" else hidden // 2
             self.messages = MessagePassing(view, width, comm_rounds, message_width, message_scope,
                                            message_tied)
-            in_dim += width
+            in_dim += self.messages.state_width
         self.net = ResidualMLP(in_dim, out_dim, hidden, n_hidden, normalization)
 
     def logits(self, obs: th.Tensor, per_task: th.Tensor | None = None,

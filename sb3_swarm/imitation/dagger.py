@@ -25,7 +25,7 @@ from sb3_swarm.envs.config import SwarmConfig
 from sb3_swarm.envs.world import SwarmWorld
 from sb3_swarm.heuristics import cbaa_choices, make_heuristic, price_auction_choices
 from sb3_swarm.heuristics.regrets import oracle_prices, oracle_regrets, regret_targets
-from sb3_swarm.imitation.losses import contest_loss, imitation_loss, price_loss
+from sb3_swarm.imitation.losses import contest_loss, imitation_loss, price_estimates, price_loss
 
 BID_PROTOCOLS = ("cbaa", "price")
 
@@ -112,9 +112,10 @@ class DAggerConfig:
         (:func:`~sb3_swarm.heuristics.regrets.oracle_regrets`), so that costly mistakes weigh
         more than near-ties.
     price_weight
-        Weight of the price term (a ``comm`` actor with ``message_scope="task"``, teacher
-        ``oracle``): a linear readout of each free robot's message state for each task, used in
-        training only, is fitted to the task prices that support the oracle's plan
+        Weight of the price term (a ``comm`` actor with ``message_scope="task"`` or ``"price"``,
+        teacher ``oracle``): a linear readout of each free robot's message state for each task,
+        used in training only (``"price"``: the price estimate its vector starts with, before
+        the first round and after each), is fitted to the task prices that support the oracle's plan
         (:func:`~sb3_swarm.heuristics.regrets.oracle_prices`; squared error after removing
         each robot's mean error over the tasks with room, since prices are set up to a
         constant), so that the messages learn to carry what the swarm's plan prices each
@@ -274,7 +275,8 @@ def fit_swarms(actor: nn.Module, episodes: Sequence[SwarmSteps], settings: DAgge
     minibatches of swarm steps (:func:`swarm_batches`), the actor run on every robot,
     :func:`imitation_loss` over the free ones (plus ``contest_weight`` times
     :func:`contest_loss`, on the teacher's choices, and ``price_weight`` times
-    :func:`price_loss` of ``price_head`` on the message states)."""
+    :func:`price_loss` of ``price_head`` on the message states, or with
+    ``message_scope="price"`` the mean of it over every round's own price estimates)."""
 
     def epoch_losses() -> Iterator[th.Tensor]:
         for batch in swarm_batches(episodes, settings.batch_size, rng):
@@ -284,7 +286,8 @@ def fit_swarms(actor: nn.Module, episodes: Sequence[SwarmSteps], settings: DAgge
             obs = th.as_tensor(np.stack([episodes[e].observations[s] for e, s in batch]))
             labels = th.as_tensor(np.stack([episodes[e].labels[s] for e, s in batch]), dtype=th.long)
             per_task = actor.view.per_task(obs)
-            state = actor.messages(obs, per_task) if price_head is not None else None
+            state, estimates = price_estimates(actor, obs, per_task, free, price_head) \
+                if settings.price_weight else (None, [])
             logits = actor.logits(obs, per_task, where=free, state=state)
             if episodes[batch[0][0]].targets is None:
                 loss = imitation_loss(logits, labels[free])
@@ -293,10 +296,11 @@ def fit_swarms(actor: nn.Module, episodes: Sequence[SwarmSteps], settings: DAgge
                 loss = imitation_loss(logits, targets[free])
             if settings.contest_weight:
                 loss = loss + settings.contest_weight * contest_loss(logits, free, labels)
-            if price_head is not None:
+            if settings.price_weight:
                 prices = th.as_tensor(np.stack([episodes[e].prices[s] for e, s in batch]))
                 prices = prices[:, None].expand(*free.shape, -1)[free]
-                loss = loss + settings.price_weight * price_loss(price_head(state[free])[..., 0], prices)
+                fitted = th.stack([price_loss(estimate, prices) for estimate in estimates]).mean()
+                loss = loss + settings.price_weight * fitted
             yield loss
 
     return descend(actor, epoch_losses, settings.epochs, optimizer)
@@ -380,13 +384,12 @@ def dagger(actor: nn.Module, configs: Sequence[SwarmConfig], teacher: str = "ora
         if getattr(settings, name) and teacher != "oracle":
             raise ValueError(f"DAggerConfig.{name}={getattr(settings, name)!r} learns from the "
                              f"oracle's plan: it needs teacher='oracle', not {teacher!r}")
-    price_head = None
-    if settings.price_weight:
-        messages = getattr(actor, "messages", None)
-        if getattr(messages, "scope", None) != "task":
-            raise ValueError("DAggerConfig.price_weight needs a comm actor with per-task messages "
-                             "(actor_arch='comm', message_scope='task')")
-        price_head = nn.Linear(messages.hidden, 1)
+    scope = getattr(getattr(actor, "messages", None), "scope", None)
+    if settings.price_weight and scope not in ("task", "price"):
+        raise ValueError("DAggerConfig.price_weight needs a comm actor with per-task messages "
+                         "(actor_arch='comm', message_scope='task' or 'price')")
+    # message_scope="price": the rounds' own estimates are fitted, no readout
+    price_head = nn.Linear(actor.messages.hidden, 1) if settings.price_weight and scope == "task" else None
     teacher_policy = make_heuristic(teacher)
     trained = [*actor.parameters(), *(price_head.parameters() if price_head else ())]
     optimizer = th.optim.Adam(trained, lr=settings.learning_rate)
@@ -406,7 +409,7 @@ def dagger(actor: nn.Module, configs: Sequence[SwarmConfig], teacher: str = "ora
                             teacher_drives=round_index == 0, bid_rounds=settings.bid_rounds,
                             bid_protocol=settings.bid_protocol,
                             label_temperature=settings.label_temperature,
-                            prices=price_head is not None)
+                            prices=settings.price_weight > 0)
             if whole_swarms:
                 episodes.append(steps)
             else:

@@ -41,3 +41,15 @@ def price_loss(predicted: th.Tensor, prices: th.Tensor) -> th.Tensor:
     count = known.sum(-1, keepdim=True).clamp_min(1)
     centred = th.where(known, error - error.sum(-1, keepdim=True) / count, 0.0)
     return (centred.square().sum(-1) / count[:, 0]).mean()
+
+
+def price_estimates(actor: nn.Module, obs: th.Tensor, per_task: th.Tensor, free: th.Tensor,
+                    price_head: nn.Module | None) -> tuple[th.Tensor, list[th.Tensor]]:
+    """A comm actor's message state of ``obs`` (B, N, obs_dim) and the free robots' price
+    estimates (F, T) that the price term fits: ``price_head`` of the state (per-task messages)
+    or, with ``message_scope="price"``, each round's own estimates (before the first round and
+    after each)."""
+    state, vectors = actor.messages.rounds_of(obs, per_task)
+    if not vectors:
+        return state, [price_head(state[free])[..., 0]]
+    return th.cat([state, vectors[-1]], -1), [vector[free][..., 0] for vector in vectors]
