@@ -260,3 +260,26 @@ def test_tied_rounds_repeat_one_rounds_weights_and_carry_further(scope, tmp_path
     tied.save(tmp_path / "tied.zip")
     loaded = LIA_MADDPG.load(tmp_path / "tied.zip")
     assert loaded.policy.actor.messages.tied and loaded.policy.actor.messages.n_rounds == 3
+
+
+def test_a_price_round_reads_the_robots_own_net_utilities_on_its_valid_tasks_only():
+    """PriceRound: a robot's update reads its utility (net of its price estimate) for each
+    valid task; a padded task's utility changes nothing."""
+    from sb3_swarm.common.messages import PriceRound
+
+    th.manual_seed(0)
+    price_round = PriceRound(hidden=16, width=4)
+    s, context = th.randn(1, 5, 3, 4), th.randn(1, 5, 3, 16)
+    utility = th.rand(1, 5, 3)
+    rows = th.tensor([[[1, 2], [0, 2], [3, -1], [4, 0], [1, 3]]])
+    valid_tasks = th.tensor([True, True, False]).expand(1, 5, 3)
+    with th.no_grad():
+        before = price_round(s, context, utility, rows, rows >= 0, valid_tasks)
+        on_valid, on_padded = utility.clone(), utility.clone()
+        on_valid[0, 2, 1] += 0.5
+        on_padded[0, 2, 2] += 0.5
+        moved = price_round(s, context, on_valid, rows, rows >= 0, valid_tasks)
+        unmoved = price_round(s, context, on_padded, rows, rows >= 0, valid_tasks)
+    changed = (moved - before).abs().amax((-1, -2))[0] > 1e-6
+    assert changed.tolist() == [False, False, True, False, False]  # only that robot's update
+    assert th.equal(unmoved, before)
