@@ -153,7 +153,7 @@ class MessagePassing(nn.Module):
         Message rounds K per decision step (>= 0).
     message_width
         Floats in each message: a robot sends ``rounds * message_width`` floats per step
-        (``scope="task"``: ``rounds * n_tasks * message_width``).
+        (per-task scopes: ``rounds * n_tasks * message_width``).
     scope
         ``"robot"`` (one state and message per robot), ``"task"`` (one per task slot) or
         ``"price"`` (per task slot a ``message_width`` vector led by a price estimate,
