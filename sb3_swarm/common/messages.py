@@ -24,6 +24,8 @@ from sb3_swarm.common.observation import ObservationView
 #: Neighbour features read beside each received message: relative position and velocity.
 MOTION = ("rel_x", "rel_y", "rel_vx", "rel_vy")
 MESSAGE_SCOPES = ("robot", "task", "price")
+#: Temperature of a robot's demand over its tasks in a price round (utility units).
+DEMAND_TEMPERATURE = 0.1
 
 
 def masked_mean_max(values: th.Tensor, valid: th.Tensor, dim: int) -> th.Tensor:
@@ -110,7 +112,7 @@ class PriceRound(nn.Module):
     """One round of price messages: robot j sends its vector ``s_jt`` (``width`` floats, the
     first its price estimate ``p_jt``) for every task t; robot i updates ``s_it <- s_it +
     MLP(s_it, mean and max of its valid neighbours' s_jt, its net utility u_it - p_it and its
-    demand softmax_t((u_it - p_it) / 0.1) over its valid tasks, context_it)`` with
+    demand softmax_t((u_it - p_it) / DEMAND_TEMPERATURE) over its valid tasks, context_it)`` with
     ``context_it`` a fixed embedding of its own features for t (computed once per step). The
     update is the same for every task slot, so it transfers across ``M``."""
 
@@ -125,7 +127,7 @@ class PriceRound(nn.Module):
         (B, R, T), ``rows`` / ``valid`` (B, R, alpha)."""
         neighbours = masked_mean_max(gather_rows(s, rows), valid, dim=2)  # (B, R, T, 2 width)
         net = (utility - s[..., 0]).masked_fill(~valid_tasks, float("-inf"))
-        demand = th.softmax(net / 0.1, -1).nan_to_num()
+        demand = th.softmax(net / DEMAND_TEMPERATURE, -1).nan_to_num()
         net = th.where(valid_tasks, net, 0.0)
         inputs = th.cat([s, neighbours, net[..., None], demand[..., None]], -1)
         return s + self.update(self.state(inputs) + context)
@@ -206,38 +208,34 @@ class MessagePassing(nn.Module):
         """Every robot's state (``scope="price"``: ``h0`` and the last round's price vectors,
         (..., R, T, state_width); else :meth:`initial_state`'s shape) from (..., R, obs_dim)
         observations of whole swarms (``per_task``: the view's per-task features of ``obs``)."""
-        h, vectors = self.rounds_of(obs, per_task)
-        return th.cat([h, vectors[-1]], -1) if self.scope == "price" else h
+        return self.rounds_of(obs, per_task)[0]
 
     def rounds_of(self, obs: th.Tensor, per_task: th.Tensor | None = None
                   ) -> tuple[th.Tensor, list[th.Tensor]]:
-        """The state and, with ``scope="price"``, the price vectors (..., R, T, message_width)
-        before the first round and after each (else an empty list)."""
+        """:meth:`forward`'s state and, with ``scope="price"``, the price vectors
+        (..., R, T, message_width) before the first round and after each (else an empty list)."""
         if obs.dim() < 2:
             raise ValueError(f"learned messages need the observations of whole swarms, "
                              f"(..., robots, obs_dim); got shape {tuple(obs.shape)}")
         view = self.view
         per_task = view.per_task(obs) if per_task is None else per_task
         h = self.initial_state(obs, per_task)
+        shape, n = h.shape, obs.shape[-2]
+        h = h.reshape(-1, *shape[obs.dim() - 2:])  # one leading dimension of swarm copies
         vectors = [self.start(h)] if self.scope == "price" else []
-        if not self.n_rounds:
-            return h, vectors
-        lead, n = obs.shape[:-2], obs.shape[-2]
-        rows = view.neighbor_rows(obs).reshape(-1, n, view.alpha)
-        valid_tasks = view.valid_tasks(obs).reshape(-1, n, view.max_tasks)
-        if self.scope == "price":
-            context = self.context(h).reshape(-1, *h.shape[len(lead):])
-            tasks = view.tasks(obs).reshape(*rows.shape[:2], view.max_tasks, -1)
-            utility = tasks[..., view.task_feature("reward")] - tasks[..., view.task_feature("distance")]
-            for k in range(self.n_rounds):
-                s = vectors[-1].reshape(context.shape[:-1] + (-1,))
-                s = self.rounds[0 if self.tied else k](s, context, utility, rows, rows >= 0, valid_tasks)
-                vectors.append(s.reshape(vectors[0].shape))
-            return h, vectors
-        neigh = view.neighbors(obs).reshape(*rows.shape, -1)
-        motion = th.stack([view.neighbor_feature(neigh, name) for name in MOTION], -1)
-        shape = h.shape
-        h = h.reshape(-1, *shape[len(lead):])
-        for k in range(self.n_rounds):
-            h = self.rounds[0 if self.tied else k](h, rows, motion, rows >= 0, valid_tasks)
-        return h.reshape(shape), vectors
+        if self.n_rounds:
+            rows = view.neighbor_rows(obs).reshape(-1, n, view.alpha)
+            valid_tasks = view.valid_tasks(obs).reshape(-1, n, view.max_tasks)
+            rounds = [self.rounds[0 if self.tied else k] for k in range(self.n_rounds)]
+        if self.n_rounds and self.scope == "price":
+            context, utility = self.context(h), view.utilities(obs).reshape(valid_tasks.shape)
+            for price_round in rounds:
+                vectors.append(price_round(vectors[-1], context, utility, rows, rows >= 0, valid_tasks))
+        elif self.n_rounds:
+            neigh = view.neighbors(obs).reshape(*rows.shape, -1)
+            motion = th.stack([view.neighbor_feature(neigh, name) for name in MOTION], -1)
+            for message_round in rounds:
+                h = message_round(h, rows, motion, rows >= 0, valid_tasks)
+        h = h.reshape(shape)
+        vectors = [vector.reshape(*shape[:-1], -1) for vector in vectors]
+        return (th.cat([h, vectors[-1]], -1) if vectors else h), vectors

@@ -88,6 +88,11 @@ class ObservationView:
         """(..., max_tasks) distance / L from the robot to each task slot."""
         return self.tasks(obs)[..., self._task["distance"]]
 
+    def utilities(self, obs: th.Tensor) -> th.Tensor:
+        """(..., max_tasks) the robot's utility ``r_ij - d_ij / L`` of each task slot (the
+        world's :func:`~sb3_swarm.heuristics.policies.greedy_scores` at reward weight 1)."""
+        return self.tasks(obs)[..., self._task["reward"]] - self.task_distances(obs)
+
     def neighbors(self, obs: th.Tensor) -> th.Tensor:
         """(..., alpha, neighbor width) the neighbour blocks."""
         width = self.layout.neighbor_width

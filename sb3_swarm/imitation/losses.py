@@ -52,4 +52,4 @@ def price_estimates(actor: nn.Module, obs: th.Tensor, per_task: th.Tensor, free:
     state, vectors = actor.messages.rounds_of(obs, per_task)
     if not vectors:
         return state, [price_head(state[free])[..., 0]]
-    return th.cat([state, vectors[-1]], -1), [vector[free][..., 0] for vector in vectors]
+    return state, [vector[free][..., 0] for vector in vectors]
