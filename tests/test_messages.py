@@ -16,7 +16,9 @@ from sb3_swarm.heuristics import make_heuristic
 from sb3_swarm.imitation import warm_start_comm
 from sb3_swarm.imitation.dagger import DAggerConfig, agreement, dagger
 
-SCOPES = ["robot", "task", "price"]
+SCOPES = ["robot", "task", "price", "bids"]
+#: Scopes with learned rounds of their own (``bids`` has only the consensus of the bids).
+LEARNED_ROUNDS = ["robot", "task", "price"]
 
 
 def view_of(config):
@@ -203,9 +205,13 @@ def test_a_warm_started_comm_actor_scores_as_its_set_actor_then_its_messages_tra
     with th.no_grad():
         assert th.equal(actor.logits(obs), set_actor.logits(obs))
     messages = [p.detach().clone() for p in actor.messages.parameters()]
+    reads_messages = actor.net.inp.weight[:, -actor.messages.state_width:]
+    assert not reads_messages.any()
     dagger(actor, [config], "oracle", DAggerConfig(rounds=1, episodes=1, epochs=2, batch_size=64),
            seed=0)
-    assert any(not th.equal(a, b) for a, b in zip(messages, actor.messages.parameters()))
+    assert reads_messages.any()
+    if scope in LEARNED_ROUNDS:
+        assert any(not th.equal(a, b) for a, b in zip(messages, actor.messages.parameters()))
     with th.no_grad():
         assert not th.equal(actor.logits(obs), set_actor.logits(obs))
 
@@ -220,7 +226,7 @@ def test_warm_start_refuses_what_it_cannot_copy():
         warm_start_comm(comm_actor(config), wider)
 
 
-@pytest.mark.parametrize("scope", SCOPES)
+@pytest.mark.parametrize("scope", LEARNED_ROUNDS)
 def test_tied_rounds_repeat_one_rounds_weights_and_carry_further(scope, tmp_path):
     """With ``message_tied`` every round runs the same weights: the parameters do not grow
     with the rounds, three tied rounds are the one round applied three times (a robot two hops
@@ -250,8 +256,10 @@ def test_tied_rounds_repeat_one_rounds_weights_and_carry_further(scope, tmp_path
         moved = {k: ((a.logits(obs) - a.logits(changed)).abs().amax(-1) > 1e-6).numpy()
                  for k, a in ((1, one), (3, three))}
     assert not moved[1][two_hops].any() and moved[3][two_hops].all()
-    with pytest.raises(ValueError, match="message_tied"):
-        SwarmActor(view, observation_size(config), 32, 2, "layer", "comm", message_tied=1)
+    for scope_tied in (scope, "bids"):
+        with pytest.raises(ValueError, match="message_tied"):
+            SwarmActor(view, observation_size(config), 32, 2, "layer", "comm", message_tied=1,
+                       message_scope=scope_tied)
     model, _ = comm_model(scope=scope)
     tied, _ = comm_model(scope=scope, policy_kwargs=dict(actor_arch="comm", comm_rounds=3,
                                                          message_width=8, message_scope=scope,
@@ -283,3 +291,75 @@ def test_a_price_round_reads_the_robots_own_net_utilities_on_its_valid_tasks_onl
     changed = (moved - before).abs().amax((-1, -2))[0] > 1e-6
     assert changed.tolist() == [False, False, True, False, False]  # only that robot's update
     assert th.equal(unmoved, before)
+
+
+def test_bid_lists_hold_the_highest_distinct_bids_of_the_k_hop_neighbourhood():
+    """After K rounds a robot's list for task t is the ``width`` highest bids on t among the
+    robots within K hops of it (itself, the robots it observes, those they observe, ...), each
+    robot's bid once however many paths bring it; a robot that is not free sends none, and what
+    a robot reads counts the bids above its own against the task's room."""
+    from sb3_swarm.common.messages import BidConsensus
+
+    config = make_config(n_robots=24, n_tasks=4)
+    view = view_of(config)
+    obs, neighbours = states(config, 5)[1]
+    obs = obs.clone()
+    obs[3, view.layout.self_index("free")] = 0.0  # robot 3 is bound: it sends no bid
+    bids = th.log_softmax(th.randn(config.n_robots, config.max_tasks,
+                                   generator=th.Generator().manual_seed(0)), -1)
+    width = 6
+    for rounds in (0, 1, 2):
+        consensus = BidConsensus(view, rounds, width)
+        heard = consensus.lists(obs, bids.masked_fill(~view.free(obs)[:, None], float("-inf")))
+        reach = [{i} for i in range(config.n_robots)]
+        for _ in range(rounds):
+            reach = [reach[i].union(*(reach[int(j)] for j in neighbours[i])) for i in range(len(reach))]
+        for i, robots in enumerate(reach):
+            senders = sorted(robots - {3})
+            expected = bids[senders].sort(0, descending=True).values[:width].T
+            expected = th.nn.functional.pad(expected, (0, width - expected.shape[1]),
+                                            value=float("-inf"))
+            assert th.equal(heard[i], expected), (rounds, i)
+    features = BidConsensus(view, 2, width)(obs, bids)
+    above = (heard > bids[..., None]).sum(-1)
+    room = view.tasks(obs)[..., view.task_feature("room")]
+    assert th.allclose(features[..., 2], above / config.alpha)
+    assert th.allclose(features[..., 1], room - above / config.alpha)
+    assert th.equal(features[..., 0] > 0, above < (room * config.alpha).round())
+    assert consensus.floats_sent(config.n_tasks) == 2 * width * config.n_tasks
+
+
+def test_robots_that_hear_their_neighbours_bids_agree_more_with_the_oracle():
+    """The same DAgger budget from the oracle, K = 2 rounds of bid lists against K = 0 (a
+    robot's list holds only its own bid): the robots that hear their neighbours' bids choose
+    the oracle's task more often on validation episodes. Over seeds 0-6 the agreement rose
+    by 0.055-0.168 (0.745-0.833 -> 0.850-0.913); this runs seed 0 and asks for 0.03."""
+    config = make_config(n_robots=20, n_tasks=4, max_cycles=60)
+    shares = {}
+    for rounds in (0, 2):
+        th.manual_seed(0)
+        actor = SwarmActor(view_of(config), observation_size(config), 32, 2, "layer", "comm",
+                           comm_rounds=rounds, message_width=8, message_scope="bids")
+        dagger(actor, [config], "oracle", DAggerConfig(rounds=3, episodes=4, epochs=4,
+                                                       batch_size=256), seed=0)
+        shares[rounds] = agreement(actor, config, range(90_000, 90_004))
+    assert shares[2] > shares[0] + 0.03, shares
+
+
+def test_dagger_fits_both_scorings_of_a_bids_actor():
+    """With ``message_scope="bids"`` the imitation loss fits the first scoring (whose
+    log-probabilities are the bids sent) as well as the choice; other actors, their logits."""
+    from sb3_swarm.imitation.losses import fitted_scorings
+
+    config = make_config(n_robots=24, n_tasks=4)
+    obs = th.stack([state for state, _ in states(config, 5)])
+    free = th.ones(obs.shape[:2], dtype=th.bool)
+    free[0, :5] = False
+    per_task = view_of(config).per_task(obs)
+    actor = comm_actor(config, scope="bids")
+    first, second = actor.bid_scorings(obs, per_task)
+    fitted = fitted_scorings(actor, obs, per_task, free, None)
+    assert len(fitted) == 2 and th.equal(fitted[0], first[free]) and th.equal(fitted[1], second[free])
+    assert not th.equal(first, second)
+    robot = comm_actor(config, scope="robot")
+    assert th.equal(fitted_scorings(robot, obs, per_task, free, None)[0], robot.logits(obs)[free])

@@ -12,6 +12,9 @@ about task j into its state for task j; task slots are the world's task indices,
 for every robot of a swarm). ``scope="price"`` keeps per task only a short vector whose first
 float is the robot's estimate of the task's price, rounds updating it from the neighbours'
 vectors and the robot's own utilities net of it, as an auction does (:class:`PriceRound`).
+``scope="bids"`` (:class:`BidConsensus`) sends, per task, the highest distinct bids a robot has
+heard (the bids are the actor's own log-probabilities), so that after K rounds each robot knows
+how many of its K-hop neighbours outbid it for a task against the task's room.
 """
 
 from __future__ import annotations
@@ -23,7 +26,7 @@ from sb3_swarm.common.observation import ObservationView
 
 #: Neighbour features read beside each received message: relative position and velocity.
 MOTION = ("rel_x", "rel_y", "rel_vx", "rel_vy")
-MESSAGE_SCOPES = ("robot", "task", "price")
+MESSAGE_SCOPES = ("robot", "task", "price", "bids")
 #: Temperature of a robot's demand over its tasks in a price round (utility units).
 DEMAND_TEMPERATURE = 0.1
 
@@ -239,3 +242,85 @@ class MessagePassing(nn.Module):
         h = h.reshape(shape)
         vectors = [vector.reshape(*shape[:-1], -1) for vector in vectors]
         return (th.cat([h, vectors[-1]], -1) if vectors else h), vectors
+
+
+def top_distinct(values: th.Tensor, width: int) -> th.Tensor:
+    """The ``width`` largest distinct values along the last dimension, descending (``-inf``
+    fills); a bid that reaches a robot by several paths is counted once."""
+    ordered = values.sort(-1, descending=True).values
+    repeated = th.zeros_like(ordered, dtype=th.bool)
+    repeated[..., 1:] = ordered[..., 1:] == ordered[..., :-1]
+    ordered = ordered.masked_fill(repeated, float("-inf"))
+    if ordered.shape[-1] < width:
+        ordered = nn.functional.pad(ordered, (0, width - ordered.shape[-1]), value=float("-inf"))
+    return ordered.topk(width, -1).values
+
+
+class BidConsensus(nn.Module):
+    """``scope="bids"``: K rounds of top-bid lists between neighbours (no weights of its own).
+
+    Every free robot bids on each task its actor's log-probability of it (the actor's first
+    scoring, without messages); per task it keeps the ``width`` highest distinct bids heard so
+    far (its own to start with) and each round replaces them by the highest distinct ones among
+    its own list and those of its ``alpha`` nearest robots (max-consensus of a sorted list:
+    permutation-invariant, exact over the K-hop neighbourhood). What a robot reads from its
+    list for task t (:meth:`forward`, ``state_width`` floats): tanh of its margin over the bid
+    that the task's room lets in last (its own bid minus the ``room``-th highest of the others;
+    -1 for a full task),
+    its room minus the robots above it (both / alpha), those robots / alpha, tanh of every
+    listed bid minus its own, and a flag that the list was heard. The actor scores each task
+    again with them: a learned decision on hand-written consensus of learned bids.
+    """
+
+    scope = "bids"
+
+    def __init__(self, view: ObservationView, rounds: int = 3, width: int = 11) -> None:
+        super().__init__()
+        for name, value, least in (("comm_rounds", rounds, 0), ("message_width", width, 1)):
+            if isinstance(value, bool) or not isinstance(value, int) or value < least:
+                raise ValueError(f"{name}={value!r}: must be an integer >= {least}")
+        self.view, self.n_rounds, self.message_width = view, rounds, width
+        self.state_width = width + 4
+
+    def floats_sent(self, n_tasks: int) -> int:
+        """Floats each robot sends per decision step among ``n_tasks`` tasks."""
+        return self.n_rounds * self.message_width * n_tasks
+
+    def lists(self, obs: th.Tensor, bids: th.Tensor) -> th.Tensor:
+        """(..., R, T, width) every robot's list after the rounds, from the bids (..., R, T)
+        each robot sends (``-inf``: no bid)."""
+        n, width = obs.shape[-2], self.message_width
+        shape = bids.shape
+        heard = nn.functional.pad(bids[..., None], (0, width - 1), value=float("-inf"))
+        if self.n_rounds:
+            heard = heard.reshape(-1, n, shape[-1], width)
+            rows = self.view.neighbor_rows(obs).reshape(-1, n, self.view.alpha)
+            for _ in range(self.n_rounds):
+                theirs = gather_rows(heard, rows).masked_fill(~(rows >= 0)[..., None, None], float("-inf"))
+                theirs = theirs.transpose(2, 3).reshape(*heard.shape[:3], -1)
+                heard = top_distinct(th.cat([heard, theirs], -1), width)
+        return heard.reshape(*shape, width)
+
+    def forward(self, obs: th.Tensor, log_probs: th.Tensor) -> th.Tensor:
+        """(..., R, T, state_width) what each robot reads from the lists, given every robot's
+        log-probabilities (..., R, T) (``-inf`` on padded tasks); robots that are not free
+        send no bids."""
+        view = self.view
+        valid = view.valid_tasks(obs)
+        sent = log_probs.masked_fill(~(valid & view.free(obs)[..., None]), float("-inf"))
+        heard = self.lists(obs, sent)
+        own = th.where(valid, log_probs, 0.0)
+        above = (heard > own[..., None]).sum(-1).to(own.dtype)
+        room = view.tasks(obs)[..., view.task_feature("room")]
+        slots = (room * view.alpha).round().long()
+        # the room-th highest bid of the others: the list's entry room - 1 when that many
+        # outbid the robot, else entry room (the robot's own bid sits before it); beyond the
+        # list, nobody (a room wider than the list is taken as enough)
+        index = th.where(above >= slots, slots - 1, slots).clamp(0, self.message_width)
+        beyond = nn.functional.pad(heard, (0, 1), value=float("-inf"))
+        cut = beyond.gather(-1, index[..., None])[..., 0]
+        margin = th.where(slots > 0, th.tanh(own - cut), -1.0)
+        features = th.cat([margin[..., None], (room - above / view.alpha)[..., None],
+                           (above / view.alpha)[..., None], th.tanh(heard - own[..., None]),
+                           th.ones_like(own)[..., None]], -1)
+        return th.where(valid[..., None], features, 0.0)

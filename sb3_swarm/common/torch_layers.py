@@ -5,7 +5,7 @@ from __future__ import annotations
 import torch as th
 from torch import nn
 
-from sb3_swarm.common.messages import MessagePassing
+from sb3_swarm.common.messages import BidConsensus, MessagePassing
 from sb3_swarm.common.observation import NEIGHBOR_TASK_FEATURES, ObservationView
 
 ACTOR_ARCHS = ("per_task", "set", "mlp", "comm")
@@ -64,7 +64,10 @@ class SwarmActor(nn.Module):
     what ``set`` reads and the robot's state after ``comm_rounds`` rounds of learned messages
     of ``message_width`` floats with its observed neighbours (:class:`MessagePassing`; its
     state for that task with ``message_scope`` ``"task"`` or ``"price"``; one round's
-    weights for all of them with ``message_tied``). A ``comm`` actor needs whole swarms
+    weights for all of them with ``message_tied``); with ``message_scope="bids"`` it scores
+    twice: once on what ``set`` reads, and again beside what the robot heard of its
+    neighbours' log-probabilities of the first scoring (:class:`BidConsensus`, the same network
+    both times, the heard features zero the first time). A ``comm`` actor needs whole swarms
     (``needs_whole_swarm``): the observations of every robot of each swarm copy, (R, obs_dim)
     or (B, R, obs_dim); ``comm_rounds=0`` makes it a message-free ``set`` actor with an
     encoder of the robot's own observation beside it.
@@ -86,8 +89,14 @@ class SwarmActor(nn.Module):
         if arch == "comm":
             # a per-task state runs max_tasks times per robot: half the width
             width = hidden if message_scope == "robot" else hidden // 2
-            self.messages = MessagePassing(view, width, comm_rounds, message_width, message_scope,
-                                           message_tied)
+            if message_scope == "bids":
+                if message_tied is not False:
+                    raise ValueError("message_tied=True: message_scope='bids' has no learned "
+                                     "rounds to tie")
+                self.messages = BidConsensus(view, comm_rounds, message_width)
+            else:
+                self.messages = MessagePassing(view, width, comm_rounds, message_width,
+                                               message_scope, message_tied)
             in_dim += self.messages.state_width
         self.net = ResidualMLP(in_dim, out_dim, hidden, n_hidden, normalization)
 
@@ -102,6 +111,9 @@ class SwarmActor(nn.Module):
             obs = obs if where is None else obs[where]
             return self.net(obs).masked_fill(~self.view.valid_tasks(obs), float("-inf"))
         per_task = self.view.per_task(obs) if per_task is None else per_task
+        if self.arch == "comm" and self.messages.scope == "bids":
+            final = self.bid_scorings(obs, per_task)[-1]
+            return final if where is None else final[where]
         if self.arch == "comm" and state is None:
             state = self.messages(obs, per_task)
         if where is not None:
@@ -115,6 +127,17 @@ class SwarmActor(nn.Module):
             per_task = th.cat([per_task, self.neighbors(obs)], -1)
         raw = self.net(per_task)[..., 0]
         return raw.masked_fill(~self.view.valid_tasks(obs), float("-inf"))
+
+    def bid_scorings(self, obs: th.Tensor, per_task: th.Tensor) -> list[th.Tensor]:
+        """``message_scope="bids"``: the logits (..., R, max_tasks) of the first scoring (the
+        bids) and of the second (the choice), ``-inf`` on padded task slots."""
+        valid = self.view.valid_tasks(obs)
+        reads = th.cat([per_task, self.neighbors(obs)], -1)
+        unheard = reads.new_zeros(*reads.shape[:-1], self.messages.state_width)
+        first = self.net(th.cat([reads, unheard], -1))[..., 0].masked_fill(~valid, float("-inf"))
+        heard = self.messages(obs, th.log_softmax(first, -1))
+        second = self.net(th.cat([reads, heard], -1))[..., 0].masked_fill(~valid, float("-inf"))
+        return [first, second]
 
     def forward(self, obs: th.Tensor) -> th.Tensor:
         """Scores in [-1, 1] (tanh of the logits; padded slots -1)."""

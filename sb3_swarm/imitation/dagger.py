@@ -25,7 +25,7 @@ from sb3_swarm.envs.config import SwarmConfig
 from sb3_swarm.envs.world import SwarmWorld
 from sb3_swarm.heuristics import cbaa_choices, make_heuristic, price_auction_choices
 from sb3_swarm.heuristics.regrets import oracle_prices, oracle_regrets, regret_targets
-from sb3_swarm.imitation.losses import contest_loss, imitation_loss, price_estimates, price_loss
+from sb3_swarm.imitation.losses import imitation_loss, swarm_loss
 
 BID_PROTOCOLS = ("cbaa", "price")
 
@@ -272,11 +272,9 @@ def fit_swarms(actor: nn.Module, episodes: Sequence[SwarmSteps], settings: DAgge
                optimizer: th.optim.Optimizer, rng: np.random.Generator,
                price_head: nn.Module | None = None) -> float:
     """:func:`fit` on whole swarm steps (an actor that needs them, or the slot-contest term):
-    minibatches of swarm steps (:func:`swarm_batches`), the actor run on every robot,
-    :func:`imitation_loss` over the free ones (plus ``contest_weight`` times
-    :func:`contest_loss`, on the teacher's choices, and ``price_weight`` times
-    :func:`price_loss` of ``price_head`` on the message states, or with
-    ``message_scope="price"`` the mean of it over every round's own price estimates)."""
+    minibatches of swarm steps (:func:`swarm_batches`), the actor run on every robot, and
+    :func:`~sb3_swarm.imitation.losses.swarm_loss` of each (the imitation loss over the free
+    robots and the configured slot-contest and price terms)."""
 
     def epoch_losses() -> Iterator[th.Tensor]:
         for batch in swarm_batches(episodes, settings.batch_size, rng):
@@ -285,23 +283,12 @@ def fit_swarms(actor: nn.Module, episodes: Sequence[SwarmSteps], settings: DAgge
                 continue
             obs = th.as_tensor(np.stack([episodes[e].observations[s] for e, s in batch]))
             labels = th.as_tensor(np.stack([episodes[e].labels[s] for e, s in batch]), dtype=th.long)
-            per_task = actor.view.per_task(obs)
-            state, estimates = price_estimates(actor, obs, per_task, free, price_head) \
-                if settings.price_weight else (None, [])
-            logits = actor.logits(obs, per_task, where=free, state=state)
-            if episodes[batch[0][0]].targets is None:
-                loss = imitation_loss(logits, labels[free])
-            else:
-                targets = th.as_tensor(np.stack([episodes[e].targets[s] for e, s in batch]))
-                loss = imitation_loss(logits, targets[free])
-            if settings.contest_weight:
-                loss = loss + settings.contest_weight * contest_loss(logits, free, labels)
-            if settings.price_weight:
-                prices = th.as_tensor(np.stack([episodes[e].prices[s] for e, s in batch]))
-                prices = prices[:, None].expand(*free.shape, -1)[free]
-                fitted = th.stack([price_loss(estimate, prices) for estimate in estimates]).mean()
-                loss = loss + settings.price_weight * fitted
-            yield loss
+            targets = None if episodes[batch[0][0]].targets is None else \
+                th.as_tensor(np.stack([episodes[e].targets[s] for e, s in batch]))
+            prices = th.as_tensor(np.stack([episodes[e].prices[s] for e, s in batch])) \
+                if settings.price_weight else None
+            yield swarm_loss(actor, obs, free, labels, targets, prices, settings.contest_weight,
+                             settings.price_weight, price_head)
 
     return descend(actor, epoch_losses, settings.epochs, optimizer)
 

@@ -1,5 +1,6 @@
 """The losses DAgger fits (:mod:`sb3_swarm.imitation.dagger`): the imitation cross-entropy on
-the teacher's choices or on soft targets, the slot-contest term and the price term."""
+the teacher's choices or on soft targets, the slot-contest term and the price term, and the
+loss of a minibatch of swarm steps that combines them."""
 
 from __future__ import annotations
 
@@ -53,3 +54,35 @@ def price_estimates(actor: nn.Module, obs: th.Tensor, per_task: th.Tensor, free:
     if not vectors:
         return state, [price_head(state[free])[..., 0]]
     return state, [vector[free][..., 0] for vector in vectors]
+
+
+def fitted_scorings(actor: nn.Module, obs: th.Tensor, per_task: th.Tensor, free: th.Tensor,
+                    state: th.Tensor | None) -> list[th.Tensor]:
+    """The free robots' logits (F, T) that the imitation loss fits: the actor's, or with
+    ``message_scope="bids"`` its first scoring's too (its log-probabilities are the bids the
+    robots send, so they are taught the teacher's choices as well) and then its last."""
+    if getattr(getattr(actor, "messages", None), "scope", None) == "bids":
+        return [scoring[free] for scoring in actor.bid_scorings(obs, per_task)]
+    return [actor.logits(obs, per_task, where=free, state=state)]
+
+
+def swarm_loss(actor: nn.Module, obs: th.Tensor, free: th.Tensor, labels: th.Tensor,
+               targets: th.Tensor | None, prices: th.Tensor | None, contest_weight: float,
+               price_weight: float, price_head: nn.Module | None) -> th.Tensor:
+    """DAgger's loss on swarm steps ``obs`` (B, N, obs_dim): :func:`imitation_loss` of each of
+    :func:`fitted_scorings` (mean) over the ``free`` (B, N) robots, on the teacher's ``labels``
+    (B, N) or its soft ``targets`` (B, N, T); plus ``contest_weight`` times :func:`contest_loss`
+    on the labels and ``price_weight`` times :func:`price_loss` (mean over the estimates of
+    :func:`price_estimates`) on the teacher's ``prices`` (B, T)."""
+    per_task = actor.view.per_task(obs)
+    state, estimates = price_estimates(actor, obs, per_task, free, price_head) \
+        if price_weight else (None, [])
+    scorings = fitted_scorings(actor, obs, per_task, free, state)
+    learned = labels[free] if targets is None else targets[free]
+    loss = th.stack([imitation_loss(scoring, learned) for scoring in scorings]).mean()
+    if contest_weight:
+        loss = loss + contest_weight * contest_loss(scorings[-1], free, labels)
+    if price_weight:
+        prices = prices[:, None].expand(*free.shape, -1)[free]
+        loss = loss + price_weight * th.stack([price_loss(e, prices) for e in estimates]).mean()
+    return loss

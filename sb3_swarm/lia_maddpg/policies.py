@@ -274,9 +274,10 @@ class LIAPolicy(TargetActorCriticPolicy):
         acts on whole swarms); see ``SwarmActor``.
     comm_rounds, message_width, message_scope, message_tied
         Message rounds per decision step, floats per message, ``"robot"`` (one message
-        per robot), ``"task"`` (one per task slot) or ``"price"`` (per task slot a short vector
-        led by a price estimate), and one round's weights for every round, of the ``"comm"``
-        actor.
+        per robot), ``"task"`` (one per task slot), ``"price"`` (per task slot a short vector
+        led by a price estimate) or ``"bids"`` (per task slot the highest bids heard, the bids
+        being the actor's log-probabilities), and one round's weights for every round, of the
+        ``"comm"`` actor.
     critic_input, lia_alpha, lia_beta, min_distance
         Critic context and the LIA parameters (eq. 16).
     critic_task_features, critic_competition
