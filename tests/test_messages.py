@@ -363,3 +363,25 @@ def test_dagger_fits_both_scorings_of_a_bids_actor():
     assert not th.equal(first, second)
     robot = comm_actor(config, scope="robot")
     assert th.equal(fitted_scorings(robot, obs, per_task, free, None)[0], robot.logits(obs)[free])
+
+
+def test_imitation_starts_a_comm_actor_from_a_saved_set_actor(tmp_path):
+    """``imitation.warm_start``: a saved model's ``set`` actor is copied into the comm actor
+    before DAgger (its weights are those the copy starts from, moved only by the fit), and a
+    path that is not a saved model is refused, naming the key."""
+    from sb3_swarm.imitation import imitate
+    from sb3_swarm.imitation.dagger import check_imitation_settings
+
+    venv = make_swarm_vec_env(n_robots=12, n_tasks=3, seed=0, max_cycles=30)
+    source = LIA_MADDPG("MlpPolicy", venv, seed=1, policy_kwargs=dict(actor_arch="set"))
+    source.save(tmp_path / "set.zip")
+    copied = source.policy.actor.neighbors.embed[0].weight.detach()
+    budget = dict(rounds=1, episodes=1, epochs=1, scales=["N12-M3"])
+    gaps = {}
+    for warm in (True, False):
+        model, _ = comm_model(scope="bids")
+        imitate(model, warm_start=str(tmp_path / "set.zip") if warm else None, **budget)
+        gaps[warm] = (model.policy.actor.neighbors.embed[0].weight - copied).abs().amax().item()
+    assert gaps[True] < 0.01 < gaps[False], gaps
+    with pytest.raises(ValueError, match="imitation.warm_start"):
+        check_imitation_settings({"warm_start": str(tmp_path / "missing.zip")})

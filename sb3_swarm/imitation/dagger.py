@@ -13,6 +13,7 @@ learns from whole swarm steps: each robot's own observation and what its neighbo
 from __future__ import annotations
 
 import dataclasses
+import os
 import time
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass
@@ -26,6 +27,7 @@ from sb3_swarm.envs.world import SwarmWorld
 from sb3_swarm.heuristics import cbaa_choices, make_heuristic, price_auction_choices
 from sb3_swarm.heuristics.regrets import oracle_prices, oracle_regrets, regret_targets
 from sb3_swarm.imitation.losses import imitation_loss, swarm_loss
+from sb3_swarm.imitation.warm_start import warm_start_comm
 
 BID_PROTOCOLS = ("cbaa", "price")
 
@@ -428,7 +430,7 @@ def check_imitation_settings(settings: dict) -> None:
     if not isinstance(settings, dict):
         raise ValueError(f"imitation must be a mapping of settings, got {settings!r}")
     known = {f.name for f in dataclasses.fields(DAggerConfig)} | {
-        "scales", "teacher", "validation_scales", "validation_scenarios"}
+        "scales", "teacher", "validation_scales", "validation_scenarios", "warm_start"}
     unknown = sorted(set(settings) - known)
     if unknown:
         raise ValueError(f"unknown imitation setting(s) {unknown}; known: {sorted(known)}")
@@ -437,6 +439,9 @@ def check_imitation_settings(settings: dict) -> None:
         if scales is not None and (not isinstance(scales, (list, tuple))
                                    or not all(isinstance(scale, str) for scale in scales)):
             raise ValueError(f"imitation.{key}={scales!r}: must be a list of presets such as N60-M10")
+    warm_start = settings.get("warm_start")
+    if warm_start is not None and not (isinstance(warm_start, str) and os.path.isfile(warm_start)):
+        raise ValueError(f"imitation.warm_start={warm_start!r}: must be the path of a saved model")
     DAggerConfig(**{key: value for key, value in settings.items() if key not in known - {
         f.name for f in dataclasses.fields(DAggerConfig)}})
     make_heuristic(settings.get("teacher", "oracle"))
@@ -444,7 +449,7 @@ def check_imitation_settings(settings: dict) -> None:
 
 def imitate(model, scales: Sequence[str] | None = None, teacher: str = "oracle",
             seed: int = 0, verbose: int = 0, validation_scales: Sequence[str] = (),
-            validation_scenarios: int = 10, **settings) -> list[dict]:
+            validation_scenarios: int = 10, warm_start: str | None = None, **settings) -> list[dict]:
     """DAgger pre-training of a swarm model's actor before (or instead of) RL.
 
     Works for every model of this project whose policy has an ``actor`` with ``logits``
@@ -464,6 +469,9 @@ def imitate(model, scales: Sequence[str] | None = None, teacher: str = "oracle",
         As in :func:`dagger`.
     validation_scales, validation_scenarios
         Presets at which the student and local_auction are evaluated after each round.
+    warm_start
+        A zip of the model's class with an ``actor_arch="set"`` actor whose weights a ``comm``
+        actor starts from (:func:`~sb3_swarm.imitation.warm_start.warm_start_comm`).
     **settings
         :class:`DAggerConfig` fields (``rounds``, ``episodes``, ``epochs``, ...).
     """
@@ -477,6 +485,8 @@ def imitate(model, scales: Sequence[str] | None = None, teacher: str = "oracle",
         raise ValueError(f"{type(model).__name__} has no swarm actor with logits to imitate into")
     if scales is None:
         scales = [f"N{meta['trained_n_robots']}-M{meta['trained_n_tasks']}"]
+    if warm_start is not None:
+        warm_start_comm(actor, type(model).load(warm_start, device="cpu").policy.actor)
     history = dagger(actor, preset_configs(meta, scales), teacher, DAggerConfig(**settings), seed,
                      verbose, preset_configs(meta, validation_scales), validation_scenarios)
     target = getattr(model.policy, "actor_target", None)
