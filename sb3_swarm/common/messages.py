@@ -265,11 +265,11 @@ class BidConsensus(nn.Module):
     its own list and those of its ``alpha`` nearest robots (max-consensus of a sorted list:
     permutation-invariant, exact over the K-hop neighbourhood). What a robot reads from its
     list for task t (:meth:`forward`, ``state_width`` floats): tanh of its margin over the bid
-    that the task's room lets in last (its own bid minus the ``room``-th highest of the others;
-    -1 for a full task),
-    its room minus the robots above it (both / alpha), those robots / alpha, tanh of every
-    listed bid minus its own, and a flag that the list was heard. The actor scores each task
-    again with them: a learned decision on hand-written consensus of learned bids.
+    that the task's room lets in last (its own bid minus the ``room``-th highest of the
+    others; -1 for a full task), its room minus the robots above it (both / alpha), those
+    robots / alpha, tanh of every listed bid minus its own, and a flag that the list was
+    heard. The actor scores each task again with them: a learned decision on a hand-written
+    consensus of learned bids.
     """
 
     scope = "bids"

@@ -91,8 +91,8 @@ class SwarmActor(nn.Module):
             width = hidden if message_scope == "robot" else hidden // 2
             if message_scope == "bids":
                 if message_tied is not False:
-                    raise ValueError("message_tied=True: message_scope='bids' has no learned "
-                                     "rounds to tie")
+                    raise ValueError(f"message_tied={message_tied!r}: message_scope='bids' has "
+                                     "no learned rounds to tie")
                 self.messages = BidConsensus(view, comm_rounds, message_width)
             else:
                 self.messages = MessagePassing(view, width, comm_rounds, message_width,
