@@ -47,7 +47,7 @@ from sb3_swarm import make_swarm_vec_env
 from sb3_swarm.envs import make_config
 from sb3_swarm.evaluation import VALIDATION_FIRST_SEED, evaluate_methods
 from sb3_swarm.heuristics import make_heuristic
-from sb3_swarm.imitation import imitate, warm_start_comm
+from sb3_swarm.imitation import imitate
 from sb3_swarm.imitation.dagger import agreement
 from sb3_swarm.lia_maddpg import LIA_MADDPG
 from sb3_swarm.storage.metadata import preset_configs
@@ -72,9 +72,9 @@ def train(rounds: list[int], width: int, scope: str, budget: dict, out: str,
                          "message_scope": scope, "message_tied": tied}
         env = make_swarm_vec_env(preset="N60-M10", seed=seed, **entry["env_kwargs"])
         model = LIA_MADDPG(entry["policy"], env, seed=seed, policy_kwargs=policy_kwargs)
-        if warm_start:
-            warm_start_comm(model.policy.actor, LIA_MADDPG.load(warm_start, device="cpu").policy.actor)
-        settings = {**entry["imitation"], **budget, **({"teacher": teacher} if teacher else {})}
+        settings = {**{key: value for key, value in entry["imitation"].items() if key != "warm_start"},
+                    **budget, **({"teacher": teacher} if teacher else {}),
+                    **({"warm_start": warm_start} if warm_start else {})}
         start = time.perf_counter()
         history = imitate(model, seed=seed, **settings)
         taught = f"-{teacher.split(':')[0]}" if teacher else ""

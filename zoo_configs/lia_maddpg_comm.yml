@@ -1,23 +1,29 @@
 # LIA_MADDPG whose robots talk: the recipe of policies/lia_maddpg-comm-N60-M10.zip (issue 22).
 #
 # Departures from zoo_configs/lia_maddpg_dagger.yml (the recipe of the message-free student),
-# measured on validation scenarios (seeds 90000+; benchmarks/RESULTS.md "Learned messages"):
-# - actor_arch: comm. Each robot's state starts as an embedding of its own observation; then
-#   comm_rounds = 2 rounds in which every robot sends message_width = 32 floats to the robots
-#   that observe it, and each robot folds what its alpha = 10 nearest sent (with their relative
-#   position and velocity) into its state; every task is scored on its features, the set
-#   encoder's summary of the neighbours relative to it (as actor_arch 'set') and that state.
-#   Without the set encoder the same messages reached validation NATU 0.744 at N60-M10 against
-#   the set student's 0.766 (30 scenarios), so it is kept beside them.
+# measured on held-out scenarios (benchmarks/RESULTS.md "Session 16: bid lists"):
+# - actor_arch: comm, message_scope: bids. The actor scores every task twice with one network
+#   (the set actor's: each task's features and a set encoder of the neighbours relative to it).
+#   The first scoring reads nothing else; its log-probabilities are the robot's bids. Then, in
+#   each of comm_rounds = 5 rounds, every robot sends per task the message_width = 11 highest
+#   distinct bids it has heard (its own to start with) to the robots that observe it, and keeps
+#   the 11 highest distinct ones among its list and its alpha = 10 nearest robots' lists
+#   (sb3_swarm.common.messages.BidConsensus: no weights, exact over the 5-hop neighbourhood).
+#   The second scoring reads, beside the set actor's inputs, the robot's margin over the bid
+#   that the task's room lets in last, how many outbid it, and the listed bids relative to its
+#   own; its argmax is the action. 11 = alpha + 1: the observed room never exceeds alpha.
 #   Decentralized execution: a robot uses its own observation and what its observed neighbours
-#   send it in that decision step, nothing pooled over the swarm. Neighbour identities come
+#   send it in that decision step; nothing is pooled over the swarm. Neighbour identities come
 #   from the observations (ObservationView.neighbor_rows), so the policy acts on whole swarms.
-# - imitation: the same DAgger from the centralized oracle as lia_maddpg_dagger.yml (4 rounds
-#   of 16 episodes at N60-M10, N45-M6, N150-M10, N240-M8; 2 epochs a round), on whole swarm
-#   steps: the loss is over the free robots, the messages run between all of them.
-# - RL: none. n_timesteps only fills the warm-up (learning_starts), no gradient step is taken:
-#   RL after imitation did not improve the message-free student (lia_maddpg_dagger.yml's notes)
-#   and costs far more with messages; the zip is the imitation policy in LIA_MADDPG's frame.
+#   Before (session 7): message_scope robot, 2 rounds of 32 learned floats, 0.690 / 0.752 at
+#   N30-M5 / N60-M10 (100 held-out scenarios), under the message-free student.
+# - imitation: warm_start from the message-free student (its weights; the columns that read
+#   the heard features start at zero, so the actor starts as the student), then 3 DAgger rounds
+#   of 24 episodes from the centralized oracle at N60-M10, N45-M6, N150-M10, N240-M8, 2 epochs a
+#   round at learning rate 3e-4, on whole swarm steps; both scorings are fitted to the oracle's
+#   choices (the first one's log-probabilities are the bids, so they are taught too).
+# - RL: none. n_timesteps only fills the warm-up (learning_starts), no gradient step is taken;
+#   the zip is the imitation policy in LIA_MADDPG's frame.
 # Units as in SB3 (docs/design.md §4): n_timesteps, learning_starts, buffer_size count robot
 # transitions; batch_size counts sampled swarm steps.
 
@@ -40,13 +46,15 @@ N60-M10:
   exploration_epsilon: 0.02
   actor_update: expected
   gumbel_temperature: 0.3
-  policy_kwargs: "dict(net_arch=[128, 128], actor_arch='comm', comm_rounds=2, message_width=32)"
+  policy_kwargs: "dict(net_arch=[128, 128], actor_arch='comm', comm_rounds=5, message_width=11, message_scope='bids')"
   imitation:
     teacher: oracle
+    warm_start: policies/lia_maddpg-N60-M10.zip
     scales: [N60-M10, N45-M6, N150-M10, N240-M8]
-    rounds: 4
-    episodes: 16
+    rounds: 3
+    episodes: 24
     epochs: 2
+    learning_rate: 3.0e-4
   env_kwargs:
     reward_mode: utility
     phi3: 0.0
