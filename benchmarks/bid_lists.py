@@ -2,6 +2,7 @@
 
     python benchmarks/bid_lists.py policies/lia_maddpg-N60-M10.zip --hops 1 3 5 \\
         --scales N30-M5 N60-M10 --scenarios 30 [--validation]
+    python benchmarks/bid_lists.py policies/lia_maddpg-comm-N60-M10.zip --run-rounds 0 1 2 3 5
 
 Every free robot bids on each task its student's log-probability of it; after H rounds of
 :class:`~sb3_swarm.common.messages.BidConsensus` (each robot keeps, per task, the 11 highest
@@ -10,6 +11,10 @@ task among those where fewer robots outbid it than the task has room, and its st
 where there is none. No weight is trained: the rule shows what hearing the neighbours' bids is
 worth to the message-free student, beside the student itself and cbaa (10 rounds), on the same
 held-out scenarios (seeds 100000+; ``--validation``: 90000+).
+
+``--run-rounds K ...`` instead runs a ``message_scope="bids"`` model (the shipped comm zip) with
+its lists exchanged K times at run time (trained with its own ``comm_rounds``): what each round
+of messages is worth to one trained model.
 """
 
 from __future__ import annotations
@@ -24,6 +29,7 @@ import torch
 from sb3_swarm.common.messages import BidConsensus
 from sb3_swarm.envs.world import SwarmWorld
 from sb3_swarm.evaluation import HELD_OUT_FIRST_SEED, VALIDATION_FIRST_SEED, evaluate_methods
+from sb3_swarm.evaluation.methods import ModelPolicy
 from sb3_swarm.lia_maddpg import LIA_MADDPG
 from sb3_swarm.storage.metadata import preset_configs
 
@@ -52,6 +58,22 @@ class OutbidRule:
         return np.where(world.robot_bound, world.robot_target, choice.numpy())
 
 
+def run_rounds(path: str, rounds: list[int], scales: list[str], scenarios: int, first: int) -> None:
+    """NATU of the bids model ``path`` with its lists exchanged K times at run time, K in ``rounds``."""
+    print("| NATU | " + " | ".join(f"K = {k} at run time" for k in rounds) + " |\n|---|"
+          + "---|" * len(rounds))
+    for scale in scales:
+        cells = []
+        for k in rounds:
+            model = LIA_MADDPG.load(path, device="cpu")
+            model.policy.actor.messages.n_rounds = k
+            config = preset_configs(model.swarm_metadata, [scale])[0]
+            _, summary = evaluate_methods([("model", ModelPolicy(model, model.swarm_metadata))],
+                                          config, n_scenarios=scenarios, first_seed=first)
+            cells.append(next(f"{row['natu_mean']:.3f}" for row in summary if row["method"] == "model"))
+        print(f"| {scale} | " + " | ".join(cells) + " |", flush=True)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
     parser.add_argument("model")
@@ -59,10 +81,14 @@ def main() -> None:
     parser.add_argument("--scales", nargs="+", default=["N30-M5", "N60-M10"])
     parser.add_argument("--scenarios", type=int, default=30)
     parser.add_argument("--validation", action="store_true")
+    parser.add_argument("--run-rounds", nargs="+", type=int, default=None, metavar="K")
     args = parser.parse_args()
     torch.set_num_threads(1)
     model = LIA_MADDPG.load(args.model, device="cpu")
     first = VALIDATION_FIRST_SEED if args.validation else HELD_OUT_FIRST_SEED
+    if args.run_rounds is not None:
+        run_rounds(args.model, args.run_rounds, args.scales, args.scenarios, first)
+        return
     print(f"| NATU, {args.scenarios} scenarios from seed {first} | " + " | ".join(args.scales)
           + " |\n|---|" + "---|" * len(args.scales))
     table: dict[str, list[str]] = {}
