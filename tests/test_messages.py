@@ -165,8 +165,9 @@ def test_comm_model_predicts_on_vecenv_copies_trains_saves_and_loads(tmp_path, s
                           model.predict(obs, deterministic=True)[0])
 
 
-def test_comm_model_runs_in_evaluate_and_the_pettingzoo_env_at_another_scale(tmp_path):
-    model, _ = comm_model()
+@pytest.mark.parametrize("scope", ["robot", "bids"])
+def test_comm_model_runs_in_evaluate_and_the_pettingzoo_env_at_another_scale(tmp_path, scope):
+    model, _ = comm_model(scope=scope)
     path = str(tmp_path / "comm.zip")
     model.save(path)
     _, summary = evaluate_methods([path, path + "+pi"], make_config(n_robots=30, n_tasks=3),
