@@ -62,12 +62,11 @@ def run_rounds(path: str, rounds: list[int], scales: list[str], scenarios: int, 
     """NATU of the bids model ``path`` with its lists exchanged K times at run time, K in ``rounds``."""
     print("| NATU | " + " | ".join(f"K = {k} at run time" for k in rounds) + " |\n|---|"
           + "---|" * len(rounds))
-    for scale in scales:
+    model = LIA_MADDPG.load(path, device="cpu")
+    for config, scale in zip(preset_configs(model.swarm_metadata, scales), scales):
         cells = []
         for k in rounds:
-            model = LIA_MADDPG.load(path, device="cpu")
             model.policy.actor.messages.n_rounds = k
-            config = preset_configs(model.swarm_metadata, [scale])[0]
             _, summary = evaluate_methods([("model", ModelPolicy(model, model.swarm_metadata))],
                                           config, n_scenarios=scenarios, first_seed=first)
             cells.append(next(f"{row['natu_mean']:.3f}" for row in summary if row["method"] == "model"))

@@ -41,6 +41,14 @@ def masked_mean_max(values: th.Tensor, valid: th.Tensor, dim: int) -> th.Tensor:
     return th.cat([mean, th.where(th.isfinite(most), most, 0.0)], -1)
 
 
+def check_message_sizes(rounds: int, width: int) -> None:
+    """Refuse (``ValueError``, naming the option) rounds that are not an integer >= 0 or a
+    message width that is not an integer >= 1."""
+    for name, value, least in (("comm_rounds", rounds, 0), ("message_width", width, 1)):
+        if isinstance(value, bool) or not isinstance(value, int) or value < least:
+            raise ValueError(f"{name}={value!r}: must be an integer >= {least}")
+
+
 def gather_rows(values: th.Tensor, rows: th.Tensor) -> th.Tensor:
     """(B, R, alpha, ...) ``values[b, rows[b, i, k]]`` of (B, R, ...) values; row -1 reads
     row 0 (mask it)."""
@@ -171,9 +179,7 @@ class MessagePassing(nn.Module):
     def __init__(self, view: ObservationView, hidden: int = 64, rounds: int = 2,
                  message_width: int = 32, scope: str = "robot", tied: bool = False) -> None:
         super().__init__()
-        for name, value, least in (("comm_rounds", rounds, 0), ("message_width", message_width, 1)):
-            if isinstance(value, bool) or not isinstance(value, int) or value < least:
-                raise ValueError(f"{name}={value!r}: must be an integer >= {least}")
+        check_message_sizes(rounds, message_width)
         if scope not in MESSAGE_SCOPES:
             raise ValueError(f"message_scope={scope!r}: must be one of {MESSAGE_SCOPES}")
         if not isinstance(tied, bool):
@@ -245,15 +251,13 @@ class MessagePassing(nn.Module):
 
 
 def top_distinct(values: th.Tensor, width: int) -> th.Tensor:
-    """The ``width`` largest distinct values along the last dimension, descending (``-inf``
-    fills); a bid that reaches a robot by several paths is counted once."""
+    """The ``width`` largest distinct values along the last dimension (at least ``width``
+    long), descending (``-inf`` fills); a bid that reaches a robot by several paths is counted
+    once."""
     ordered = values.sort(-1, descending=True).values
     repeated = th.zeros_like(ordered, dtype=th.bool)
     repeated[..., 1:] = ordered[..., 1:] == ordered[..., :-1]
-    ordered = ordered.masked_fill(repeated, float("-inf"))
-    if ordered.shape[-1] < width:
-        ordered = nn.functional.pad(ordered, (0, width - ordered.shape[-1]), value=float("-inf"))
-    return ordered.topk(width, -1).values
+    return ordered.masked_fill(repeated, float("-inf")).topk(width, -1).values
 
 
 class BidConsensus(nn.Module):
@@ -276,9 +280,7 @@ class BidConsensus(nn.Module):
 
     def __init__(self, view: ObservationView, rounds: int = 3, width: int = 11) -> None:
         super().__init__()
-        for name, value, least in (("comm_rounds", rounds, 0), ("message_width", width, 1)):
-            if isinstance(value, bool) or not isinstance(value, int) or value < least:
-                raise ValueError(f"{name}={value!r}: must be an integer >= {least}")
+        check_message_sizes(rounds, width)
         self.view, self.n_rounds, self.message_width = view, rounds, width
         self.state_width = width + 4
 

@@ -112,8 +112,7 @@ class SwarmActor(nn.Module):
             return self.net(obs).masked_fill(~self.view.valid_tasks(obs), float("-inf"))
         per_task = self.view.per_task(obs) if per_task is None else per_task
         if self.arch == "comm" and self.messages.scope == "bids":
-            final = self.bid_scorings(obs, per_task)[-1]
-            return final if where is None else final[where]
+            return self.scorings(obs, per_task, where)[-1]
         if self.arch == "comm" and state is None:
             state = self.messages(obs, per_task)
         if where is not None:
@@ -127,6 +126,17 @@ class SwarmActor(nn.Module):
             per_task = th.cat([per_task, self.neighbors(obs)], -1)
         raw = self.net(per_task)[..., 0]
         return raw.masked_fill(~self.view.valid_tasks(obs), float("-inf"))
+
+    def scorings(self, obs: th.Tensor, per_task: th.Tensor | None = None,
+                 where: th.Tensor | None = None, state: th.Tensor | None = None) -> list[th.Tensor]:
+        """Every scoring the actor makes of the tasks, the last one its :meth:`logits` (the
+        arguments are theirs): with ``message_scope="bids"`` the first scoring (the bids) and
+        the second (:meth:`bid_scorings`), else the logits alone."""
+        if self.arch != "comm" or self.messages.scope != "bids":
+            return [self.logits(obs, per_task, where, state)]
+        per_task = self.view.per_task(obs) if per_task is None else per_task
+        return [scoring if where is None else scoring[where]
+                for scoring in self.bid_scorings(obs, per_task)]
 
     def bid_scorings(self, obs: th.Tensor, per_task: th.Tensor) -> list[th.Tensor]:
         """``message_scope="bids"``: the logits (..., R, max_tasks) of the first scoring (the

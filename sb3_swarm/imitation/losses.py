@@ -58,11 +58,12 @@ def price_estimates(actor: nn.Module, obs: th.Tensor, per_task: th.Tensor, free:
 
 def fitted_scorings(actor: nn.Module, obs: th.Tensor, per_task: th.Tensor, free: th.Tensor,
                     state: th.Tensor | None) -> list[th.Tensor]:
-    """The free robots' logits (F, T) that the imitation loss fits: the actor's, or with
-    ``message_scope="bids"`` its first scoring's too (its log-probabilities are the bids the
-    robots send, so they are taught the teacher's choices as well) and then its last."""
-    if getattr(getattr(actor, "messages", None), "scope", None) == "bids":
-        return [scoring[free] for scoring in actor.bid_scorings(obs, per_task)]
+    """The free robots' logits (F, T) that the imitation loss fits: every scoring of a
+    :class:`~sb3_swarm.common.torch_layers.SwarmActor` (with ``message_scope="bids"`` the first
+    one's too: its log-probabilities are the bids the robots send, so they are taught the
+    teacher's choices as well), the logits of any other actor."""
+    if hasattr(actor, "scorings"):
+        return actor.scorings(obs, per_task, where=free, state=state)
     return [actor.logits(obs, per_task, where=free, state=state)]
 
 
