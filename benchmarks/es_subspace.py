@@ -1,121 +1,56 @@
-"""Evolution strategies (antithetic, centred ranks, Adam) on the shipped student's output
-layer, layer norms and biases (449 parameters); fitness = mean NATU of the argmax policy on
-training scenarios (seeds 60000+, new each iteration); validation every --val-every iterations
-(benchmarks/RESULTS.md "Policy iteration by rollouts").
+"""Evolution strategies on the swarm's return (sb3_swarm.imitation.evolution.evolve) from a
+saved student: writes OUT.zip (the model with the best validated actor) and OUT.json (the
+history: per iteration the training fitness of the actor and of its perturbations, the
+distance moved, the validation NATU every --validate-every iterations); benchmarks/RESULTS.md
+"Session 17: evolution strategies".
 
-python benchmarks/es_subspace.py ZIP OUT_PREFIX [--pairs 24 --iters 30 --sigma 0.02 --lr 0.01
-    --per-scale 2]
+python benchmarks/es_subspace.py ZIP OUT [--subspace affine --iterations 40 --pairs 16
+    --scenarios 8 --sigma 0.03 --lr 0.005 --scales N30-M5 N60-M10 --seed 0 --workers 1]
+python benchmarks/es_subspace.py ZIP OUT --subspace affine --export THETA.npy
+    (OUT.zip: ZIP with a parameter vector saved by an earlier version of this script)
 """
 
 import argparse
 import json
-import multiprocessing
-import time
-from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 import torch as th
 
 from sb3_swarm import LIA_MADDPG
-from sb3_swarm.envs.world import SwarmWorld
-from sb3_swarm.heuristics import utility_bound
-from sb3_swarm.imitation.dagger import validate
-from sb3_swarm.imitation.rollout import student_choices
-from sb3_swarm.storage.metadata import preset_configs
-
-SUB = ("net.out", "net.norms", "net.inp.bias", "net.layers.0.bias")
-G = {}
+from sb3_swarm.imitation.evolution import SUBSPACES, evolve_model, subspace_parameters
+from sb3_swarm.storage.files import atomic_save_model, atomic_write_text
 
 
-def init(zip_):
-    th.set_num_threads(1)
-    m = LIA_MADDPG.load(zip_)
-    G["actor"] = m.policy.actor
-    G["meta"] = m.swarm_metadata
-    G["params"] = [p for n, p in G["actor"].named_parameters() if n.startswith(SUB)]
-    G["cfg"] = {}
-
-
-def set_vec(params, vec):
-    th.nn.utils.vector_to_parameters(th.as_tensor(vec), params)
-
-
-def natu(args):
-    vec, scale, seed = args
-    actor = G["actor"]
-    set_vec(G["params"], vec)
-    if scale not in G["cfg"]:
-        (G["cfg"][scale],) = preset_configs(G["meta"], [scale])
-    w = SwarmWorld(G["cfg"][scale])
-    w.reset(seed)
-    bound = utility_bound(w)
-    while not w.done:
-        w.step(student_choices(actor, w, w.observe()))
-    return w.utility().sum() / bound
-
-
-if __name__ == "__main__":
+def main() -> None:
     p = argparse.ArgumentParser()
     p.add_argument("zip")
     p.add_argument("out")
-    p.add_argument("--pairs", type=int, default=24)
-    p.add_argument("--iters", type=int, default=30)
-    p.add_argument("--sigma", type=float, default=0.02)
-    p.add_argument("--lr", type=float, default=0.01)
+    p.add_argument("--subspace", choices=sorted(SUBSPACES), default="affine")
+    p.add_argument("--iterations", type=int, default=40)
+    p.add_argument("--pairs", type=int, default=16)
+    p.add_argument("--scenarios", type=int, default=8, help="training scenarios per scale")
+    p.add_argument("--sigma", type=float, default=0.03)
+    p.add_argument("--lr", type=float, default=0.005)
     p.add_argument("--scales", nargs="+", default=["N30-M5", "N60-M10"])
-    p.add_argument("--per-scale", type=int, default=2)
-    p.add_argument("--val-every", type=int, default=10)
+    p.add_argument("--validate-every", type=int, default=5)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--workers", type=int, default=1)
+    p.add_argument("--export", help="a saved parameter vector (.npy) to write into ZIP instead")
     a = p.parse_args()
-    init(a.zip)
-    theta = th.nn.utils.parameters_to_vector(G["params"]).detach().numpy().astype(np.float64)
-    theta0 = theta.copy()
-    print("dims", theta.size, flush=True)
-    pool = ProcessPoolExecutor(
-        2, multiprocessing.get_context("spawn"), initializer=init, initargs=(a.zip,)
-    )
-    rng = np.random.default_rng(0)
-    m_, v_ = np.zeros_like(theta), np.zeros_like(theta)
-    vcfg = preset_configs(G["meta"], a.scales)
-    log = []
-    start = time.perf_counter()
-    for it in range(a.iters):
-        eps = rng.standard_normal((a.pairs, theta.size))
-        seeds = [(s, 60000 + it * 100 + k) for s in a.scales for k in range(a.per_scale)]
-        jobs = [
-            ((theta + sgn * a.sigma * e).astype(np.float32), s, sd)
-            for e in eps
-            for sgn in (1, -1)
-            for s, sd in seeds
-        ]
-        f = (
-            np.array(list(pool.map(natu, jobs, chunksize=4)))
-            .reshape(a.pairs, 2, len(seeds))
-            .mean(-1)
-        )
-        diff = f[:, 0] - f[:, 1]
-        # centred ranks of all 2P fitnesses
-        ranks = np.empty(2 * a.pairs)
-        ranks[np.argsort(f.ravel())] = np.arange(2 * a.pairs)
-        ranks = (ranks / (2 * a.pairs - 1) - 0.5).reshape(a.pairs, 2)
-        grad = ((ranks[:, 0] - ranks[:, 1])[:, None] * eps).sum(0) / (a.pairs * a.sigma)
-        # Adam ascent
-        m_ = 0.9 * m_ + 0.1 * grad
-        v_ = 0.999 * v_ + 0.001 * grad**2
-        theta = theta + a.lr * (m_ / (1 - 0.9 ** (it + 1))) / (
-            np.sqrt(v_ / (1 - 0.999 ** (it + 1))) + 1e-8
-        )
-        row = {
-            "iter": it,
-            "fit_mean": float(f.mean()),
-            "diff_abs": float(np.abs(diff).mean()),
-            "step": float(np.linalg.norm(theta - theta0)),
-            "s": time.perf_counter() - start,
-        }
-        if (it + 1) % a.val_every == 0:
-            set_vec(G["params"], theta.astype(np.float32))
-            row.update(
-                {k: v for k, v in validate(G["actor"], vcfg, 30).items() if k.startswith("natu")}
-            )
-            np.save(f"{a.out}_it{it + 1}.npy", theta)
-        log.append(row)
-        print(json.dumps(row), flush=True)
+    th.set_num_threads(1)
+    model = LIA_MADDPG.load(a.zip)
+    if a.export:
+        params = subspace_parameters(model.policy.actor, a.subspace)
+        th.nn.utils.vector_to_parameters(th.as_tensor(np.load(a.export), dtype=th.float32), params)
+        atomic_save_model(model, f"{a.out}.zip")
+        return
+    history = evolve_model(model, scales=a.scales, seed=a.seed, verbose=1,
+                           validation_scales=a.scales, workers=a.workers, subspace=a.subspace,
+                           iterations=a.iterations, pairs=a.pairs, scenarios=a.scenarios,
+                           sigma=a.sigma, learning_rate=a.lr, validate_every=a.validate_every)
+    atomic_save_model(model, f"{a.out}.zip")
+    atomic_write_text(f"{a.out}.json", json.dumps({"args": vars(a), "history": history}, indent=1))
+
+
+if __name__ == "__main__":
+    main()

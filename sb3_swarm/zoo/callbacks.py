@@ -211,10 +211,11 @@ class SwarmEvalCallback(EventCallback):
         return True
 
     def _on_training_start(self) -> None:
-        """Validate a model pre-trained by imitation before RL changes it, so that
-        ``best_model.zip`` can be the imitation policy itself."""
-        if self.eval_freq > 0 and getattr(self.model, "imitation_history", None) \
-                and not self.evaluations["timesteps"]:
+        """Validate a model pre-trained (by imitation or evolution strategies) before RL
+        changes it, so that ``best_model.zip`` can be the pre-trained policy itself."""
+        pretrained = getattr(self.model, "imitation_history", None) or \
+            getattr(self.model, "evolution_history", None)
+        if self.eval_freq > 0 and pretrained and not self.evaluations["timesteps"]:
             self.evaluate()
 
     def _on_training_end(self) -> None:

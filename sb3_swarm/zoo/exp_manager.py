@@ -45,6 +45,7 @@ from sb3_swarm.envs.config import ConfigError, SwarmConfig, make_config, parse_p
 from sb3_swarm.envs.vec_env import make_swarm_vec_env
 from sb3_swarm.errors import SwarmError
 from sb3_swarm.imitation.dagger import check_imitation_settings, imitate
+from sb3_swarm.imitation.evolution import check_evolution_settings, evolve_model
 from sb3_swarm.storage.checkpoint import (
     REPLAY_BUFFER,
     VECNORMALIZE,
@@ -220,13 +221,17 @@ class SwarmExperimentManager(ExperimentManager):
                              "whole: use vec_env_wrapper")
 
     def _preprocess_hyperparams(self, hyperparams: dict[str, Any]):
-        # DAgger before RL (sb3_swarm.imitation.dagger.imitate), not a constructor argument
+        # DAgger, then evolution strategies, before RL (sb3_swarm.imitation.dagger.imitate,
+        # sb3_swarm.imitation.evolution.evolve_model), not constructor arguments
         self.imitation = hyperparams.pop("imitation", None)
-        if self.imitation is not None:
-            try:
+        self.evolution = hyperparams.pop("evolution", None)
+        try:
+            if self.imitation is not None:
                 check_imitation_settings(self.imitation)
-            except ValueError as error:
-                raise TrainError(f"{self.config}: {error}") from None
+            if self.evolution is not None:
+                check_evolution_settings(self.evolution)
+        except ValueError as error:
+            raise TrainError(f"{self.config}: {error}") from None
         result = super()._preprocess_hyperparams(hyperparams)
         if not isinstance(self.n_envs, int) or self.n_envs < 1:
             raise TrainError(f"n_envs={self.n_envs!r}: the number of swarm copies must be an integer >= 1")
@@ -390,6 +395,11 @@ class SwarmExperimentManager(ExperimentManager):
                 history = imitate(model, seed=self.seed or 0, verbose=self.verbose, **self.imitation)
                 print(f"Imitation of {self.imitation.get('teacher', 'oracle')}: "
                       f"{history[-1]['samples']} samples, loss {history[-1]['loss']:.3f}")
+            if self.evolution is not None and self.resume is None:
+                history = evolve_model(model, seed=self.seed or 0, verbose=self.verbose,
+                                       **self.evolution)
+                print(f"Evolution strategies: {len(history) - 1} iterations, moved "
+                      f"{history[-1]['step']:.3f} from the start")
             model.learn(total, **kwargs)
         except KeyboardInterrupt:
             self.interrupted = True

@@ -33,7 +33,7 @@ def register_with_zoo() -> None:
 ZOO_KEYS = frozenset({
     "n_timesteps", "n_envs", "policy", "policy_kwargs", "env_kwargs", "normalize", "env_wrapper",
     "vec_env_wrapper", "callback", "frame_stack", "monitor_kwargs", "noise_type", "noise_std",
-    "replay_buffer_class", "replay_buffer_kwargs", "imitation",
+    "replay_buffer_class", "replay_buffer_kwargs", "imitation", "evolution",
 })
 #: Constructor arguments that the launcher sets itself.
 LAUNCHER_KEYS = frozenset({"env", "tensorboard_log", "seed", "verbose", "device", "_init_setup_model"})

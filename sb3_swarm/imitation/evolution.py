@@ -1,0 +1,281 @@
+"""Evolution strategies on the swarm's return: reinforcement that moves every robot at once.
+
+A shared actor changes every robot's decision together, so what one change is worth can only
+be read from the whole swarm's return. :func:`evolve` perturbs a few of the actor's parameters
+(its output layer, or also its layer norms and biases: ``subspace``) along random directions,
+drives whole episodes with each perturbed actor (argmax choices, no exploration) and moves the
+parameters along the directions whose swarm earned more (OpenAI-ES: antithetic pairs, centred
+ranks, Adam; Salimans et al. 2017). Every perturbation of an iteration is scored on the same
+training scenarios, new ones each iteration; the unperturbed actor too (``base``). Only the
+team's utility over the scenario's upper bound (NATU) is optimised, never a teacher's choices.
+
+Measured on the shipped imitation student (benchmarks/RESULTS.md "Session 17"): per-robot
+credit, from a critic or from exact rollouts, lowered it in every form tried; this does not
+split the credit at all.
+"""
+
+from __future__ import annotations
+
+import copy
+import dataclasses
+import multiprocessing
+import time
+from collections.abc import Callable, Sequence
+from concurrent.futures import ProcessPoolExecutor
+from contextlib import nullcontext
+from dataclasses import dataclass
+from functools import partial
+
+import numpy as np
+import torch as th
+from torch import nn
+
+from sb3_swarm.envs.config import SwarmConfig
+from sb3_swarm.envs.world import SwarmWorld
+from sb3_swarm.heuristics import utility_bound
+from sb3_swarm.imitation.dagger import validate
+from sb3_swarm.imitation.rollout import student_choices
+
+EVOLUTION_SEED_BASE = 60_000  # training scenarios: seeds 60_000 + ..., below validation's 90_000
+SUBSPACES = {
+    "output": ("net.out.",),
+    "affine": ("net.out.", "net.norms.", "net.inp.bias", "net.layers.0.bias"),
+}
+
+
+@dataclass
+class EvolutionConfig:
+    """Budgets of :func:`evolve`.
+
+    ``iterations`` updates, each scoring ``2 * pairs + 1`` actors on ``scenarios`` training
+    scenarios per config; ``sigma`` is the perturbations' standard deviation, ``learning_rate``
+    Adam's; ``subspace`` names the parameters that move (``SUBSPACES``); validation every
+    ``validate_every`` iterations keeps the best parameters.
+    """
+
+    iterations: int = 40
+    pairs: int = 16
+    scenarios: int = 8
+    sigma: float = 0.03
+    learning_rate: float = 0.005
+    subspace: str = "affine"
+    validate_every: int = 5
+
+    def __post_init__(self) -> None:
+        for name in ("iterations", "pairs", "scenarios", "validate_every"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+                raise ValueError(f"EvolutionConfig.{name}={value!r}: must be an integer >= 1")
+        for name in ("sigma", "learning_rate"):
+            if not getattr(self, name) > 0:
+                raise ValueError(f"EvolutionConfig.{name}={getattr(self, name)!r}: must be > 0")
+        if self.subspace not in SUBSPACES:
+            raise ValueError(f"EvolutionConfig.subspace={self.subspace!r}: must be one of "
+                             f"{sorted(SUBSPACES)}")
+        if self.iterations * self.scenarios > 1000:
+            raise ValueError(f"EvolutionConfig: iterations x scenarios = "
+                             f"{self.iterations * self.scenarios} training seeds per config "
+                             "and seed, at most 1000")
+
+
+def subspace_parameters(actor: nn.Module, subspace: str) -> list[nn.Parameter]:
+    """The actor's parameters that ``subspace`` moves (in ``named_parameters`` order)."""
+    params = [p for name, p in actor.named_parameters() if name.startswith(SUBSPACES[subspace])]
+    if not params:
+        raise ValueError(f"subspace={subspace!r}: the actor has no parameter named "
+                         f"{SUBSPACES[subspace]} (a set actor has them)")
+    return params
+
+
+def swarm_natu(actor: nn.Module, config: SwarmConfig, seed: int) -> float:
+    """NATU of one episode (``seed``) with every free robot taking the actor's argmax."""
+    world = SwarmWorld(config)
+    world.reset(seed)
+    bound = utility_bound(world)
+    while not world.done:
+        world.step(student_choices(actor, world, world.observe()))
+    return float(world.utility().sum() / bound)
+
+
+class _Scorer:
+    """Scores parameter vectors of the subspace on one episode each, on its own actor copy."""
+
+    def __init__(self, actor: nn.Module, subspace: str) -> None:
+        self.actor = copy.deepcopy(actor)
+        self.params = subspace_parameters(self.actor, subspace)
+
+    def __call__(self, job: tuple[np.ndarray, SwarmConfig, int]) -> float:
+        vector, config, seed = job
+        th.nn.utils.vector_to_parameters(th.as_tensor(vector), self.params)
+        return swarm_natu(self.actor, config, seed)
+
+
+_WORKER: dict[str, _Scorer] = {}
+
+
+def _init_worker(actor: nn.Module, subspace: str) -> None:
+    th.set_num_threads(1)
+    _WORKER["scorer"] = _Scorer(actor, subspace)
+
+
+def _score(job: tuple[np.ndarray, SwarmConfig, int]) -> float:
+    return _WORKER["scorer"](job)
+
+
+def evolve(actor: nn.Module, configs: Sequence[SwarmConfig],
+           settings: EvolutionConfig | None = None, seed: int = 0,
+           validation: Sequence[SwarmConfig] = (), validation_scenarios: int = 30,
+           workers: int = 1, verbose: int = 0,
+           on_iteration: Callable[[dict], None] | None = None) -> list[dict]:
+    """Fine-tune ``actor`` in place on the swarm's return; it ends with the parameters of the
+    best validation mean NATU seen (the start included), or the last ones without validation.
+
+    Parameters
+    ----------
+    actor
+        A message-free swarm actor with the ``subspace``'s parameters (a set actor).
+    configs
+        Worlds whose episodes are the fitness (every config, ``scenarios`` seeds each).
+    settings
+        Budgets (:class:`EvolutionConfig`).
+    seed
+        Fixes the directions and the training scenarios (seeds from ``EVOLUTION_SEED_BASE``).
+    validation, validation_scenarios
+        As in :func:`~sb3_swarm.imitation.dagger`.
+    workers
+        Processes scoring side by side (the result does not depend on it).
+    on_iteration
+        Called with each iteration's row (to save the actor, say).
+
+    Returns
+    -------
+    One dict per iteration (the first is the start, ``iteration`` 0): ``base`` (the actor's own
+    training fitness), ``perturbed`` (the mean of the perturbed ones), ``step`` (distance moved
+    from the start), ``seconds`` and, where validated, the validation NATU.
+    """
+    settings = settings or EvolutionConfig()
+    if not configs:
+        raise ValueError("evolve needs at least one config to score in")
+    if getattr(actor, "needs_whole_swarm", False):
+        raise ValueError("evolve takes a message-free actor (needs_whole_swarm=False)")
+    if not 0 <= seed < 30:
+        raise ValueError(f"seed={seed!r}: must be in [0, 30) (training seeds stay below 90000)")
+    params = subspace_parameters(actor, settings.subspace)
+    theta = th.nn.utils.parameters_to_vector(params).detach().double().numpy()
+    start_theta, rng = theta.copy(), np.random.default_rng(seed)
+    first, second = np.zeros_like(theta), np.zeros_like(theta)
+
+    def validated(vector: np.ndarray) -> dict[str, float]:
+        th.nn.utils.vector_to_parameters(th.as_tensor(vector, dtype=th.float32), params)
+        scores = validate(actor, validation, validation_scenarios)
+        return {k: v for k, v in scores.items() if k.startswith("natu")}
+
+    start = validated(theta) if validation else {}
+    best_mean, best_theta = (float(np.mean(list(start.values()))) if start else -np.inf), theta
+    history, seconds = [{"iteration": 0, **start}], 0.0
+    if workers > 1:
+        pool = ProcessPoolExecutor(workers, multiprocessing.get_context("spawn"),
+                                   initializer=_init_worker, initargs=(actor, settings.subspace))
+        score = partial(pool.map, _score, chunksize=4)
+    else:
+        pool, score = nullcontext(), partial(map, _Scorer(actor, settings.subspace))
+    with pool:
+        for iteration in range(1, settings.iterations + 1):
+            clock = time.perf_counter()
+            directions = rng.standard_normal((settings.pairs, theta.size))
+            offset = EVOLUTION_SEED_BASE + 1000 * seed + settings.scenarios * (iteration - 1)
+            scenarios = [(config, offset + k) for config in configs for k in range(settings.scenarios)]
+            vectors = [theta] + [theta + sign * settings.sigma * d
+                                 for d in directions for sign in (1, -1)]
+            jobs = [(v.astype(np.float32), c, s) for v in vectors for c, s in scenarios]
+            fitness = np.array(list(score(jobs)))
+            fitness = fitness.reshape(len(vectors), len(scenarios)).mean(-1)
+            base, paired = fitness[0], fitness[1:].reshape(settings.pairs, 2)
+            ranks = np.empty(paired.size)
+            ranks[np.argsort(paired.ravel())] = np.arange(paired.size)
+            ranks = (ranks / (paired.size - 1) - 0.5).reshape(paired.shape)
+            gradient = ((ranks[:, 0] - ranks[:, 1])[:, None] * directions).sum(0) / (
+                settings.pairs * settings.sigma)
+            first = 0.9 * first + 0.1 * gradient
+            second = 0.999 * second + 0.001 * gradient**2
+            theta = theta + settings.learning_rate * (first / (1 - 0.9**iteration)) / (
+                np.sqrt(second / (1 - 0.999**iteration)) + 1e-8)
+            seconds += time.perf_counter() - clock
+            row = {"iteration": iteration, "base": float(base), "perturbed": float(paired.mean()),
+                   "step": float(np.linalg.norm(theta - start_theta)), "seconds": seconds}
+            if validation and iteration % settings.validate_every == 0:
+                row.update(validated(theta))
+                mean = float(np.mean([row[k] for k in start]))
+                if mean > best_mean:
+                    best_mean, best_theta = mean, theta.copy()
+            history.append(row)
+            if on_iteration is not None:
+                on_iteration(row)
+            if verbose:
+                print({k: round(v, 4) if isinstance(v, float) else v for k, v in row.items()},
+                      flush=True)
+    final = best_theta if validation else theta
+    th.nn.utils.vector_to_parameters(th.as_tensor(final, dtype=th.float32), params)
+    return history
+
+
+_MODEL_KEYS = ("scales", "validation_scales", "validation_scenarios", "workers")
+
+
+def check_evolution_settings(settings: dict) -> None:
+    """Refuse (``ValueError``, naming the key) settings that :func:`evolve_model` cannot take."""
+    if not isinstance(settings, dict):
+        raise ValueError(f"evolution must be a mapping of settings, got {settings!r}")
+    known = {f.name for f in dataclasses.fields(EvolutionConfig)} | set(_MODEL_KEYS)
+    unknown = sorted(set(settings) - known)
+    if unknown:
+        raise ValueError(f"unknown evolution setting(s) {unknown}; known: {sorted(known)}")
+    for key in ("scales", "validation_scales"):
+        scales = settings.get(key)
+        if scales is not None and (not isinstance(scales, (list, tuple)) or not scales
+                                   or not all(isinstance(scale, str) for scale in scales)):
+            raise ValueError(f"evolution.{key}={scales!r}: must be a list of presets such as N60-M10")
+    for key in ("validation_scenarios", "workers"):
+        value = settings.get(key, 1)
+        if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+            raise ValueError(f"evolution.{key}={value!r}: must be an integer >= 1")
+    EvolutionConfig(**{k: v for k, v in settings.items() if k not in _MODEL_KEYS})
+
+
+def evolve_model(model, scales: Sequence[str] | None = None, seed: int = 0, verbose: int = 0,
+                 validation_scales: Sequence[str] = (), validation_scenarios: int = 30,
+                 workers: int = 1, **settings) -> list[dict]:
+    """:func:`evolve` a swarm model's actor (after imitation, say); the actor's target network,
+    if any, is synchronised and the history kept as ``model.evolution_history``.
+
+    Parameters
+    ----------
+    model
+        The model; its ``swarm_metadata`` fixes the observation fields of the worlds.
+    scales
+        Presets whose episodes are the fitness; ``None``: the scale the model was built for.
+    seed, verbose, workers
+        As in :func:`evolve`.
+    validation_scales, validation_scenarios
+        Presets at which the actor is validated (and the best parameters kept).
+    **settings
+        :class:`EvolutionConfig` fields (``iterations``, ``pairs``, ``sigma``, ...).
+    """
+    from sb3_swarm.storage.metadata import preset_configs
+
+    check_evolution_settings({"scales": scales, "validation_scales": list(validation_scales) or None,
+                              "validation_scenarios": validation_scenarios, "workers": workers,
+                              **settings})
+    meta = model.swarm_metadata
+    actor = getattr(model.policy, "actor", None)
+    if actor is None or not hasattr(actor, "logits"):
+        raise ValueError(f"{type(model).__name__} has no swarm actor with logits to evolve")
+    if scales is None:
+        scales = [f"N{meta['trained_n_robots']}-M{meta['trained_n_tasks']}"]
+    history = evolve(actor, preset_configs(meta, scales), EvolutionConfig(**settings), seed,
+                     preset_configs(meta, validation_scales), validation_scenarios, workers, verbose)
+    target = getattr(model.policy, "actor_target", None)
+    if target is not None:
+        target.load_state_dict(actor.state_dict())
+    model.evolution_history = history
+    return history

@@ -1,0 +1,146 @@
+"""Evolution strategies on the swarm's return (sb3_swarm.imitation.evolution): it lifts a
+degraded student, moves only its subspace, keeps the best validated parameters, gives the same
+actor with one process or two, and refuses bad settings by name."""
+
+import dataclasses
+
+import pytest
+import torch as th
+
+from sb3_swarm import LIA_MADDPG
+from sb3_swarm.imitation.dagger import validate
+from sb3_swarm.imitation.evolution import (
+    EvolutionConfig,
+    check_evolution_settings,
+    evolve,
+    evolve_model,
+    subspace_parameters,
+)
+from sb3_swarm.storage.metadata import preset_configs
+
+STUDENT = "policies/lia_maddpg-N60-M10.zip"
+
+
+def small_world(model):
+    (config,) = preset_configs(model.swarm_metadata, ["N12-M3"])
+    return dataclasses.replace(config, max_cycles=40)
+
+
+def muted_student():
+    """The shipped student with its output layer's weights zeroed: every task scores the same,
+    so every robot heads for the first one."""
+    model = LIA_MADDPG.load(STUDENT)
+    with th.no_grad():
+        model.policy.actor.net.out.weight.zero_()
+    return model, small_world(model)
+
+
+def test_evolution_lifts_a_student_whose_output_layer_was_muted():
+    """Two iterations of 4 antithetic pairs on the output layer find the direction back: seeds
+    0-5 lift validation NATU from -0.944 to -0.04 .. 0.20 (local_auction: 0.09); the test asks
+    +0.5."""
+    model, config = muted_student()
+    settings = EvolutionConfig(iterations=2, pairs=4, scenarios=2, sigma=0.1, learning_rate=0.1,
+                               subspace="output", validate_every=2)
+    history = evolve(model.policy.actor, [config], settings, seed=0, validation=[config],
+                     validation_scenarios=4)
+    key = "natu N12-M3"
+    assert history[-1][key] > history[0][key] + 0.5
+
+
+def test_evolution_moves_only_its_subspace_and_is_the_same_with_two_workers():
+    _, config = muted_student()
+    reference, *actors = (LIA_MADDPG.load(STUDENT).policy.actor for _ in range(3))
+    settings = EvolutionConfig(iterations=1, pairs=2, scenarios=1, subspace="output")
+    histories = [evolve(actor, [config], settings, seed=1, workers=workers)
+                 for actor, workers in zip(actors, (1, 2))]
+    assert histories[0][1]["step"] > 0
+    assert [{**row, "seconds": 0} for row in histories[0]] == \
+        [{**row, "seconds": 0} for row in histories[1]]
+    moved = {name for name, p in actors[0].named_parameters()
+             if not th.equal(p, reference.get_parameter(name))}
+    assert moved == {"net.out.weight", "net.out.bias"}
+    assert all(th.equal(p, q) for p, q in zip(actors[0].parameters(), actors[1].parameters()))
+
+
+def test_evolution_ends_at_the_best_validated_parameters():
+    """With validation every iteration, the actor left behind scores the best validation NATU
+    of the history (the start included)."""
+    model, config = muted_student()
+    settings = EvolutionConfig(iterations=2, pairs=2, scenarios=1, sigma=0.1, learning_rate=0.1,
+                               subspace="output", validate_every=1)
+    history = evolve(model.policy.actor, [config], settings, seed=2, validation=[config],
+                     validation_scenarios=2)
+    key = "natu N12-M3"
+    assert validate(model.policy.actor, [config], 2)[key] == max(row[key] for row in history)
+
+
+def test_evolve_model_synchronises_the_target_actor_and_keeps_the_history():
+    model, _ = muted_student()
+    history = evolve_model(model, scales=["N12-M3"], iterations=1, pairs=1, scenarios=1,
+                           subspace="output")
+    assert model.evolution_history is history and len(history) == 2
+    for p, q in zip(model.policy.actor.parameters(), model.policy.actor_target.parameters()):
+        assert th.equal(p, q)
+    assert not th.equal(model.policy.actor.net.out.weight, th.zeros_like(model.policy.actor.net.out.weight))
+
+
+@pytest.mark.parametrize("field, value", [("iterations", 0), ("pairs", 1.5), ("sigma", 0.0),
+                                          ("learning_rate", -1.0), ("subspace", "all"),
+                                          ("scenarios", True)])
+def test_bad_evolution_settings_name_the_field(field, value):
+    with pytest.raises(ValueError, match=field):
+        EvolutionConfig(**{field: value})
+    with pytest.raises(ValueError, match=field):
+        check_evolution_settings({field: value})
+
+
+@pytest.mark.parametrize("settings, match", [
+    ({"scales": "N60-M10"}, "evolution.scales"), ({"workers": 0}, "evolution.workers"),
+    ({"validation_scales": []}, "evolution.validation_scales"), ({"rounds": 3}, "rounds"),
+    ({"iterations": 200, "scenarios": 8}, "at most 1000")])
+def test_bad_evolution_recipes_name_the_key(settings, match):
+    with pytest.raises(ValueError, match=match):
+        check_evolution_settings(settings)
+
+
+def test_evolution_refuses_an_actor_without_the_subspace_and_a_seed_out_of_range():
+    model, config = muted_student()
+    with pytest.raises(ValueError, match="no parameter named"):
+        subspace_parameters(th.nn.Linear(2, 2), "output")
+    with pytest.raises(ValueError, match="seed"):
+        evolve(model.policy.actor, [config], EvolutionConfig(iterations=1), seed=30)
+
+
+def test_zoo_yaml_evolution_runs_after_imitation_and_before_rl(tmp_path, capsys):
+    from test_imitation import IMITATION_YAML
+
+    from sb3_swarm.cli import main
+    from sb3_swarm.mappo import LIA_MAPPO
+
+    conf = tmp_path / "lia_mappo.yml"
+    conf.write_text(IMITATION_YAML.replace(
+        "{IMITATION}", "{teacher: oracle, rounds: 1, episodes: 2, epochs: 1}\n  evolution: "
+        "{iterations: 1, pairs: 2, scenarios: 1, subspace: output, validation_scales: [N12-M3], "
+        "validation_scenarios: 2}"))
+    argv = ["train", "--algo", "lia_mappo", "--env", "N12-M3", "--conf", str(conf), "--seed", "0",
+            "-f", str(tmp_path / "logs"), "--eval-freq", "100000"]
+    assert main(argv) == 0
+    out = capsys.readouterr().out
+    assert out.index("Imitation of oracle") < out.index("Evolution strategies: 1 iterations")
+    model = LIA_MAPPO.load(next((tmp_path / "logs").rglob("N12-M3.zip")))
+    assert model.evolution_history[1]["step"] > 0 and "natu N12-M3" in model.evolution_history[0]
+
+
+def test_zoo_yaml_bad_evolution_is_one_line(tmp_path, capsys):
+    from test_imitation import IMITATION_YAML
+
+    from sb3_swarm.cli import main
+
+    conf = tmp_path / "lia_mappo.yml"
+    conf.write_text(IMITATION_YAML.replace("{IMITATION}", "{rounds: 1}\n  evolution: {sigmaa: 0.1}"))
+    argv = ["train", "--algo", "lia_mappo", "--env", "N12-M3", "--conf", str(conf),
+            "-f", str(tmp_path / "logs")]
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert "'sigmaa'" in err and "\n" not in err
