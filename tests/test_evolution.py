@@ -64,15 +64,18 @@ def test_evolution_moves_only_its_subspace_and_is_the_same_with_two_workers():
 
 
 def test_evolution_ends_at_the_best_validated_parameters():
-    """With validation every iteration, the actor left behind scores the best validation NATU
-    of the history (the start included)."""
-    model, config = muted_student()
-    settings = EvolutionConfig(iterations=2, pairs=2, scenarios=1, sigma=0.1, learning_rate=0.1,
+    """Steps far too long (learning rate 1) take the shipped student below where it started;
+    the actor left behind is the best validated one, not the last."""
+    model = LIA_MADDPG.load(STUDENT)
+    config = small_world(model)
+    settings = EvolutionConfig(iterations=2, pairs=2, scenarios=1, sigma=0.1, learning_rate=1.0,
                                subspace="output", validate_every=1)
     history = evolve(model.policy.actor, [config], settings, seed=2, validation=[config],
                      validation_scenarios=2)
     key = "natu N12-M3"
-    assert validate(model.policy.actor, [config], 2)[key] == max(row[key] for row in history)
+    best = max(row[key] for row in history)
+    assert history[-1][key] < best
+    assert validate(model.policy.actor, [config], 2)[key] == best
 
 
 def test_evolve_model_synchronises_the_target_actor_and_keeps_the_history():
@@ -144,3 +147,14 @@ def test_zoo_yaml_bad_evolution_is_one_line(tmp_path, capsys):
     assert main(argv) == 2
     err = capsys.readouterr().err.strip()
     assert "'sigmaa'" in err and "\n" not in err
+
+
+def test_the_evolution_recipe_passes_its_checks():
+    import yaml
+
+    from sb3_swarm.imitation.dagger import check_imitation_settings
+
+    entry = yaml.safe_load(open("zoo_configs/lia_maddpg_es.yml"))["N60-M10"]
+    check_imitation_settings(entry["imitation"])
+    check_evolution_settings(entry["evolution"])
+    assert entry["learning_starts"] == entry["n_timesteps"]  # no RL gradient step after it

@@ -1,5 +1,6 @@
 """Imitation of a heuristic teacher (DAgger), above the heuristics and the evaluation: the
-actor of an SB3 model learns the teacher's choices before (or instead of) reinforcement."""
+actor of an SB3 model learns the teacher's choices before (or instead of) reinforcement; then
+evolution strategies can fine-tune it on the swarm's return."""
 
 from sb3_swarm.imitation.dagger import (
     ActorPolicy,
@@ -8,7 +9,8 @@ from sb3_swarm.imitation.dagger import (
     dagger,
     imitate,
 )
+from sb3_swarm.imitation.evolution import EvolutionConfig, evolve, evolve_model
 from sb3_swarm.imitation.warm_start import warm_start_comm
 
-__all__ = ["ActorPolicy", "DAggerConfig", "check_imitation_settings", "dagger", "imitate",
-           "warm_start_comm"]
+__all__ = ["ActorPolicy", "DAggerConfig", "EvolutionConfig", "check_imitation_settings", "dagger",
+           "evolve", "evolve_model", "imitate", "warm_start_comm"]
