@@ -27,6 +27,7 @@ from sb3_swarm.envs.world import SwarmWorld
 from sb3_swarm.heuristics import cbaa_choices, make_heuristic, price_auction_choices
 from sb3_swarm.heuristics.regrets import oracle_prices, oracle_regrets, regret_targets
 from sb3_swarm.imitation.losses import imitation_loss, swarm_loss
+from sb3_swarm.imitation.model_actor import swarm_actor, sync_actor_target, trained_scales
 from sb3_swarm.imitation.warm_start import warm_start_comm
 
 BID_PROTOCOLS = ("cbaa", "price")
@@ -479,18 +480,12 @@ def imitate(model, scales: Sequence[str] | None = None, teacher: str = "oracle",
 
     check_imitation_settings({"scales": scales, "teacher": teacher,
                               "validation_scales": list(validation_scales), **settings})
-    meta = model.swarm_metadata
-    actor = getattr(model.policy, "actor", None)
-    if actor is None or not hasattr(actor, "logits"):
-        raise ValueError(f"{type(model).__name__} has no swarm actor with logits to imitate into")
-    if scales is None:
-        scales = [f"N{meta['trained_n_robots']}-M{meta['trained_n_tasks']}"]
+    meta, actor = model.swarm_metadata, swarm_actor(model, "imitate into")
     if warm_start is not None:
         warm_start_comm(actor, type(model).load(warm_start, device="cpu").policy.actor)
+    scales = trained_scales(model) if scales is None else scales
     history = dagger(actor, preset_configs(meta, scales), teacher, DAggerConfig(**settings), seed,
                      verbose, preset_configs(meta, validation_scales), validation_scenarios)
-    target = getattr(model.policy, "actor_target", None)
-    if target is not None:
-        target.load_state_dict(actor.state_dict())
+    sync_actor_target(model)
     model.imitation_history = history  # saved with the model; validation starts from it
     return history

@@ -34,6 +34,7 @@ from sb3_swarm.envs.config import SwarmConfig
 from sb3_swarm.envs.world import SwarmWorld
 from sb3_swarm.heuristics import utility_bound
 from sb3_swarm.imitation.dagger import validate
+from sb3_swarm.imitation.model_actor import swarm_actor, sync_actor_target, trained_scales
 from sb3_swarm.imitation.rollout import student_choices
 
 EVOLUTION_SEED_BASE = 60_000  # training scenarios: seeds 60_000 + ..., below validation's 90_000
@@ -266,16 +267,10 @@ def evolve_model(model, scales: Sequence[str] | None = None, seed: int = 0, verb
     check_evolution_settings({"scales": scales, "validation_scales": list(validation_scales) or None,
                               "validation_scenarios": validation_scenarios, "workers": workers,
                               **settings})
-    meta = model.swarm_metadata
-    actor = getattr(model.policy, "actor", None)
-    if actor is None or not hasattr(actor, "logits"):
-        raise ValueError(f"{type(model).__name__} has no swarm actor with logits to evolve")
-    if scales is None:
-        scales = [f"N{meta['trained_n_robots']}-M{meta['trained_n_tasks']}"]
+    meta, actor = model.swarm_metadata, swarm_actor(model, "evolve")
+    scales = trained_scales(model) if scales is None else scales
     history = evolve(actor, preset_configs(meta, scales), EvolutionConfig(**settings), seed,
                      preset_configs(meta, validation_scales), validation_scenarios, workers, verbose)
-    target = getattr(model.policy, "actor_target", None)
-    if target is not None:
-        target.load_state_dict(actor.state_dict())
+    sync_actor_target(model)
     model.evolution_history = history
     return history
