@@ -248,19 +248,13 @@ def test_zoo_yaml_imitation_runs_before_rl(tmp_path, capsys):
     assert agreement(model.policy.actor, config, [90_000]) > agreement(fresh, config, [90_000]) + 0.2
 
 
-def refused_training(tmp_path, capsys, imitation: str) -> str:
-    """What ``sb3-swarm train`` prints on stderr for ``IMITATION_YAML`` with ``imitation`` (the
-    rest of the entry may follow it), after checking that it refused the yaml (exit code 2)."""
+def test_zoo_yaml_bad_imitation_is_one_line(tmp_path, capsys):
     from sb3_swarm.cli import main
 
     conf = tmp_path / "lia_mappo.yml"
-    conf.write_text(IMITATION_YAML.replace("{IMITATION}", imitation))
+    conf.write_text(IMITATION_YAML.replace("{IMITATION}", "{teacher: oracle, round: 2}"))
     argv = ["train", "--algo", "lia_mappo", "--env", "N12-M3", "--conf", str(conf),
             "-f", str(tmp_path / "logs")]
     assert main(argv) == 2
-    return capsys.readouterr().err.strip()
-
-
-def test_zoo_yaml_bad_imitation_is_one_line(tmp_path, capsys):
-    err = refused_training(tmp_path, capsys, "{teacher: oracle, round: 2}")
+    err = capsys.readouterr().err.strip()
     assert "'round'" in err and "\n" not in err
