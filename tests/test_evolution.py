@@ -136,16 +136,9 @@ def test_zoo_yaml_evolution_runs_after_imitation_and_before_rl(tmp_path, capsys)
 
 
 def test_zoo_yaml_bad_evolution_is_one_line(tmp_path, capsys):
-    from test_imitation import IMITATION_YAML
+    from test_imitation import refused_training
 
-    from sb3_swarm.cli import main
-
-    conf = tmp_path / "lia_mappo.yml"
-    conf.write_text(IMITATION_YAML.replace("{IMITATION}", "{rounds: 1}\n  evolution: {sigmaa: 0.1}"))
-    argv = ["train", "--algo", "lia_mappo", "--env", "N12-M3", "--conf", str(conf),
-            "-f", str(tmp_path / "logs")]
-    assert main(argv) == 2
-    err = capsys.readouterr().err.strip()
+    err = refused_training(tmp_path, capsys, "{rounds: 1}\n  evolution: {sigmaa: 0.1}")
     assert "'sigmaa'" in err and "\n" not in err
 
 

@@ -248,13 +248,19 @@ def test_zoo_yaml_imitation_runs_before_rl(tmp_path, capsys):
     assert agreement(model.policy.actor, config, [90_000]) > agreement(fresh, config, [90_000]) + 0.2
 
 
-def test_zoo_yaml_bad_imitation_is_one_line(tmp_path, capsys):
+def refused_training(tmp_path, capsys, imitation: str) -> str:
+    """What ``sb3-swarm train`` prints on stderr for ``IMITATION_YAML`` with ``imitation`` (the
+    rest of the entry may follow it), after checking that it refused the yaml (exit code 2)."""
     from sb3_swarm.cli import main
 
     conf = tmp_path / "lia_mappo.yml"
-    conf.write_text(IMITATION_YAML.replace("{IMITATION}", "{teacher: oracle, round: 2}"))
+    conf.write_text(IMITATION_YAML.replace("{IMITATION}", imitation))
     argv = ["train", "--algo", "lia_mappo", "--env", "N12-M3", "--conf", str(conf),
             "-f", str(tmp_path / "logs")]
     assert main(argv) == 2
-    err = capsys.readouterr().err.strip()
+    return capsys.readouterr().err.strip()
+
+
+def test_zoo_yaml_bad_imitation_is_one_line(tmp_path, capsys):
+    err = refused_training(tmp_path, capsys, "{teacher: oracle, round: 2}")
     assert "'round'" in err and "\n" not in err

@@ -309,18 +309,22 @@ def keep_last(episodes: Sequence[SwarmSteps], max_samples: int) -> list[SwarmSte
     return kept[::-1]
 
 
-def validate(actor: nn.Module, configs: Sequence[SwarmConfig], scenarios: int) -> dict[str, float]:
-    """Validation NATU (seeds 90000+) of the student and of local_auction at each config."""
+def validate(actor: nn.Module, configs: Sequence[SwarmConfig], scenarios: int,
+             baseline: str | None = "local_auction") -> dict[str, float]:
+    """Validation NATU (seeds 90000+) of the student (``natu SCALE``) and of ``baseline``, a
+    heuristic (``local_auction SCALE``; ``None``: the student only), at each config."""
     from sb3_swarm.evaluation import VALIDATION_FIRST_SEED, evaluate_methods
 
     result = {}
     for config in configs:
-        _, summary = evaluate_methods([("student", ActorPolicy(actor)), "local_auction"], config,
-                                      n_scenarios=scenarios, first_seed=VALIDATION_FIRST_SEED)
+        methods = [("student", ActorPolicy(actor))] + ([baseline] if baseline else [])
+        _, summary = evaluate_methods(methods, config, n_scenarios=scenarios,
+                                      first_seed=VALIDATION_FIRST_SEED)
         natu = {row["method"]: row["natu_mean"] for row in summary}
         scale = f"N{config.n_robots}-M{config.n_tasks}"
         result[f"natu {scale}"] = natu["student"]
-        result[f"local_auction {scale}"] = natu["local_auction"]
+        if baseline:
+            result[f"{baseline} {scale}"] = natu[baseline]
     return result
 
 

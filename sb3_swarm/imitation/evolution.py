@@ -32,7 +32,7 @@ from torch import nn
 
 from sb3_swarm.envs.config import SwarmConfig
 from sb3_swarm.envs.world import SwarmWorld
-from sb3_swarm.heuristics import utility_bound
+from sb3_swarm.evaluation.evaluate import scenario_bounds
 from sb3_swarm.imitation.dagger import validate
 from sb3_swarm.imitation.model_actor import swarm_actor, sync_actor_target, trained_scales
 from sb3_swarm.imitation.rollout import student_choices
@@ -88,18 +88,19 @@ def subspace_parameters(actor: nn.Module, subspace: str) -> list[nn.Parameter]:
     return params
 
 
-def swarm_natu(actor: nn.Module, config: SwarmConfig, seed: int) -> float:
-    """NATU of one episode (``seed``) with every free robot taking the actor's argmax."""
+def swarm_utility(actor: nn.Module, config: SwarmConfig, seed: int) -> float:
+    """The swarm's utility in one episode (``seed``), every free robot taking the actor's
+    argmax (only the free robots are scored)."""
     world = SwarmWorld(config)
     world.reset(seed)
-    bound = utility_bound(world)
     while not world.done:
         world.step(student_choices(actor, world, world.observe()))
-    return float(world.utility().sum() / bound)
+    return float(world.utility().sum())
 
 
 class _Scorer:
-    """Scores parameter vectors of the subspace on one episode each, on its own actor copy."""
+    """Scores parameter vectors of the subspace on one episode each (the swarm's utility), on
+    its own actor copy."""
 
     def __init__(self, actor: nn.Module, subspace: str) -> None:
         self.actor = copy.deepcopy(actor)
@@ -108,7 +109,7 @@ class _Scorer:
     def __call__(self, job: tuple[np.ndarray, SwarmConfig, int]) -> float:
         vector, config, seed = job
         th.nn.utils.vector_to_parameters(th.as_tensor(vector), self.params)
-        return swarm_natu(self.actor, config, seed)
+        return swarm_utility(self.actor, config, seed)
 
 
 _WORKER: dict[str, _Scorer] = {}
@@ -168,8 +169,7 @@ def evolve(actor: nn.Module, configs: Sequence[SwarmConfig],
 
     def validated(vector: np.ndarray) -> dict[str, float]:
         th.nn.utils.vector_to_parameters(th.as_tensor(vector, dtype=th.float32), params)
-        scores = validate(actor, validation, validation_scenarios)
-        return {k: v for k, v in scores.items() if k.startswith("natu")}
+        return validate(actor, validation, validation_scenarios, baseline=None)
 
     start = validated(theta) if validation else {}
     best_mean, best_theta = (float(np.mean(list(start.values()))) if start else -np.inf), theta
@@ -185,12 +185,14 @@ def evolve(actor: nn.Module, configs: Sequence[SwarmConfig],
             clock = time.perf_counter()
             directions = rng.standard_normal((settings.pairs, theta.size))
             offset = EVOLUTION_SEED_BASE + 1000 * seed + settings.scenarios * (iteration - 1)
-            scenarios = [(config, offset + k) for config in configs for k in range(settings.scenarios)]
-            vectors = [theta] + [theta + sign * settings.sigma * d
-                                 for d in directions for sign in (1, -1)]
-            jobs = [(v.astype(np.float32), c, s) for v in vectors for c, s in scenarios]
-            fitness = np.array(list(score(jobs)))
-            fitness = fitness.reshape(len(vectors), len(scenarios)).mean(-1)
+            seeds = [offset + k for k in range(settings.scenarios)]
+            scenarios = [(config, s) for config in configs for s in seeds]
+            bounds = np.concatenate([scenario_bounds(config, seeds) for config in configs])
+            vectors = [v.astype(np.float32) for v in [theta] + [
+                theta + sign * settings.sigma * d for d in directions for sign in (1, -1)]]
+            jobs = [(v, c, s) for v in vectors for c, s in scenarios]
+            utility = np.array(list(score(jobs))).reshape(len(vectors), len(scenarios))
+            fitness = (utility / bounds).mean(-1)  # NATU
             base, paired = fitness[0], fitness[1:].reshape(settings.pairs, 2)
             ranks = np.empty(paired.size)
             ranks[np.argsort(paired.ravel())] = np.arange(paired.size)
