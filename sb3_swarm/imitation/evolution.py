@@ -32,7 +32,6 @@ from torch import nn
 
 from sb3_swarm.envs.config import SwarmConfig
 from sb3_swarm.envs.world import SwarmWorld
-from sb3_swarm.evaluation.evaluate import scenario_bounds
 from sb3_swarm.imitation.dagger import validate
 from sb3_swarm.imitation.model_actor import swarm_actor, sync_actor_target, trained_scales
 from sb3_swarm.imitation.rollout import student_choices
@@ -155,6 +154,8 @@ def evolve(actor: nn.Module, configs: Sequence[SwarmConfig],
     training fitness), ``perturbed`` (the mean of the perturbed ones), ``step`` (distance moved
     from the start), ``seconds`` and, where validated, the validation NATU.
     """
+    from sb3_swarm.evaluation.evaluate import scenario_bounds  # evaluation imports imitation
+
     settings = settings or EvolutionConfig()
     if not configs:
         raise ValueError("evolve needs at least one config to score in")
