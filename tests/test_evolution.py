@@ -10,6 +10,7 @@ import torch as th
 from sb3_swarm import LIA_MADDPG
 from sb3_swarm.imitation.dagger import validate
 from sb3_swarm.imitation.evolution import (
+    SUBSPACES,
     EvolutionConfig,
     check_evolution_settings,
     evolve,
@@ -17,6 +18,7 @@ from sb3_swarm.imitation.evolution import (
     subspace_parameters,
 )
 from sb3_swarm.storage.metadata import preset_configs
+from sb3_swarm.storage.runs import IMITATION_MODEL
 
 STUDENT = "policies/lia_maddpg-N60-M10.zip"
 
@@ -133,6 +135,12 @@ def test_zoo_yaml_evolution_runs_after_imitation_and_before_rl(tmp_path, capsys)
     assert out.index("Imitation of oracle") < out.index("Evolution strategies: 1 iterations")
     model = LIA_MAPPO.load(next((tmp_path / "logs").rglob("N12-M3.zip")))
     assert model.evolution_history[1]["step"] > 0 and "natu N12-M3" in model.evolution_history[0]
+    # the imitation policy evolution started from is kept beside it, differing in the subspace
+    start = LIA_MAPPO.load(next((tmp_path / "logs").rglob(IMITATION_MODEL)))
+    moved = [name for name, p in model.policy.actor.named_parameters()
+             if not th.equal(p, dict(start.policy.actor.named_parameters())[name])]
+    assert moved == [name for name, _ in model.policy.actor.named_parameters()
+                     if name.startswith(SUBSPACES["output"])]
 
 
 def test_zoo_yaml_bad_evolution_is_one_line(tmp_path, capsys):

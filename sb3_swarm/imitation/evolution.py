@@ -50,7 +50,7 @@ class EvolutionConfig:
     ``iterations`` updates, each scoring ``2 * pairs + 1`` actors on ``scenarios`` training
     scenarios per config; ``sigma`` is the perturbations' standard deviation, ``learning_rate``
     Adam's; ``subspace`` names the parameters that move (``SUBSPACES``); validation every
-    ``validate_every`` iterations keeps the best parameters.
+    ``validate_every`` iterations and after the last keeps the best parameters.
     """
 
     iterations: int = 40
@@ -207,7 +207,8 @@ def evolve(actor: nn.Module, configs: Sequence[SwarmConfig],
             seconds += time.perf_counter() - clock
             row = {"iteration": iteration, "base": float(base), "perturbed": float(paired.mean()),
                    "step": float(np.linalg.norm(theta - start_theta)), "seconds": seconds}
-            if validation and iteration % settings.validate_every == 0:
+            if validation and (iteration % settings.validate_every == 0
+                               or iteration == settings.iterations):
                 row.update(validated(theta))
                 mean = float(np.mean([row[k] for k in start]))
                 if mean > best_mean:

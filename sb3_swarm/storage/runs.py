@@ -21,6 +21,8 @@ UNFINISHED = "unfinished.json"
 HEURISTICS_DIR = "heuristics"
 #: The validation curve the eval callback writes into a training run folder.
 EVALUATIONS_FILE = "evaluations.npz"
+#: A training run's model after imitation, where evolution strategies follow it.
+IMITATION_MODEL = "imitation_model.zip"
 
 
 def portable_command(command: list[str] | str, root: Path | None = None) -> str:

@@ -55,6 +55,7 @@ from sb3_swarm.storage.checkpoint import (
 )
 from sb3_swarm.storage.files import atomic_save, atomic_save_model
 from sb3_swarm.storage.metadata import make_metadata
+from sb3_swarm.storage.runs import IMITATION_MODEL
 from sb3_swarm.zoo.callbacks import (
     SwarmCheckpointCallback,
     SwarmEvalCallback,
@@ -395,6 +396,9 @@ class SwarmExperimentManager(ExperimentManager):
                 history = imitate(model, seed=self.seed or 0, verbose=self.verbose, **self.imitation)
                 print(f"Imitation of {self.imitation.get('teacher', 'oracle')}: "
                       f"{history[-1]['samples']} samples, loss {history[-1]['loss']:.3f}")
+                if self.evolution is not None:  # the start of evolution, kept to compare with
+                    atomic_save_model(self.attach_metadata(model),
+                                      os.path.join(self.save_path, IMITATION_MODEL))
             if self.evolution is not None and self.resume is None:
                 history = evolve_model(model, seed=self.seed or 0, verbose=self.verbose,
                                        **self.evolution)
