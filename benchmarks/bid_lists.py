@@ -1,6 +1,6 @@
 """A hand-written decision on lists of the student's bids: what ``message_scope="bids"`` can learn.
 
-    python benchmarks/bid_lists.py policies/lia_maddpg-N60-M10.zip --hops 1 3 5 \\
+    python benchmarks/bid_lists.py policies/seeds/lia_maddpg-imitation-N60-M10.zip --hops 1 3 5 \\
         --scales N30-M5 N60-M10 --scenarios 30 [--validation]
     python benchmarks/bid_lists.py policies/lia_maddpg-comm-N60-M10.zip --run-rounds 0 1 2 3 5
 

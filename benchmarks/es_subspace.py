@@ -5,7 +5,8 @@ distance moved, the validation NATU every --validate-every iterations); benchmar
 "Session 17: evolution strategies".
 
 python benchmarks/es_subspace.py ZIP OUT [--subspace affine --iterations 40 --pairs 16
-    --scenarios 8 --sigma 0.03 --lr 0.005 --scales N30-M5 N60-M10 --seed 0 --workers 1]
+    --scenarios 8 --sigma 0.03 --lr 0.005 --scales N30-M5 N60-M10 --validation-scales ...
+    --seed 0 --workers 1]
 python benchmarks/es_subspace.py ZIP OUT --subspace affine --export THETA.npy
     (OUT.zip: ZIP with a parameter vector saved by an earlier version of this script)
 """
@@ -32,6 +33,7 @@ def main() -> None:
     p.add_argument("--sigma", type=float, default=0.03)
     p.add_argument("--lr", type=float, default=0.005)
     p.add_argument("--scales", nargs="+", default=["N30-M5", "N60-M10"])
+    p.add_argument("--validation-scales", nargs="+", help="default: --scales")
     p.add_argument("--validate-every", type=int, default=5)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--workers", type=int, default=1)
@@ -45,8 +47,8 @@ def main() -> None:
         atomic_save_model(model, f"{a.out}.zip")
         return
     history = evolve_model(model, scales=a.scales, seed=a.seed, verbose=1,
-                           validation_scales=a.scales, workers=a.workers, subspace=a.subspace,
-                           iterations=a.iterations, pairs=a.pairs, scenarios=a.scenarios,
+                           validation_scales=a.validation_scales or a.scales, workers=a.workers,
+                           subspace=a.subspace, iterations=a.iterations, pairs=a.pairs, scenarios=a.scenarios,
                            sigma=a.sigma, learning_rate=a.lr, validate_every=a.validate_every)
     atomic_save_model(model, f"{a.out}.zip")
     atomic_write_text(f"{a.out}.json", json.dumps({"args": vars(a), "history": history}, indent=1))

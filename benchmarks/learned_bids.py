@@ -1,7 +1,7 @@
 """Learned bids in cbaa's rounds (``ZIP+cbaa``, issue 22) against cbaa, and the price auction
 (``price_auction``, ``ZIP+price``), by rounds; and the time of one swarm step of each.
 
-    python benchmarks/learned_bids.py policies/lia_maddpg-N60-M10.zip --scale N60-M10 \\
+    python benchmarks/learned_bids.py policies/seeds/lia_maddpg-imitation-N60-M10.zip --scale N60-M10 \\
         --rounds 1 3 10 30 --scenarios 30 [--sizes 60 300 1000 --speed-rounds 10]
 
 For each number of rounds: NATU of cbaa, of the model's bids in cbaa's rounds

@@ -16,7 +16,7 @@ from sb3_swarm.evaluation import ModelPolicy, evaluate_methods
 
 th.set_num_threads(1)
 eps, draws, preset, n = float(sys.argv[1]), int(sys.argv[2]), sys.argv[3], int(sys.argv[4])
-model = LIA_MADDPG.load("policies/lia_maddpg-N60-M10.zip", device="cpu")
+model = LIA_MADDPG.load("policies/seeds/lia_maddpg-imitation-N60-M10.zip", device="cpu")
 original = copy.deepcopy(model.actor.state_dict())
 config = make_config(preset=preset, reward_mode="utility", phi3=0.0, max_tasks=10,
                      action_type="continuous")

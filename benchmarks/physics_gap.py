@@ -1,6 +1,6 @@
 """The sim-to-real gap: methods under the kinematic world and under PyBullet physics.
 
-    python benchmarks/physics_gap.py --methods greedy policies/lia_maddpg-N60-M10.zip+pi
+    python benchmarks/physics_gap.py --methods greedy policies/seeds/lia_maddpg-imitation-N60-M10.zip+pi
 
 Runs every method on the same held-out scenarios (seeds 100000+) at each scale under
 (a) the numpy world, (b) PyBullet with an acceleration limit, (c) PyBullet with the

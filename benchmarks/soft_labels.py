@@ -10,7 +10,8 @@ saved as ``OUT/set-T<T>-seed<S>.zip``. Then each zip's NATU, raw and as the bids
 auction (``+price``), on ``--scenarios`` scenarios at ``--scales`` from ``--first-seed``
 (default: the validation seeds 90000+; give 100000 for the held-out suite), one row per zip.
 
-    python benchmarks/soft_labels.py --disagreements 3 --models policies/lia_maddpg-N60-M10.zip
+    python benchmarks/soft_labels.py --disagreements 3 \
+        --models policies/seeds/lia_maddpg-imitation-N60-M10.zip
 
 How costly a student's disagreements with the oracle are: on that many episodes the zip drives
 (seeds 50000+) at each scale, the regret of its choice wherever it is not the oracle's (median,

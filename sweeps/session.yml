@@ -5,7 +5,7 @@
 # first, seeds 1-2 of the other nine in the second (finished runs are skipped, so the same
 # command continues the grid).
 # Budgets: the yamls' n_timesteps, except LIA_MADDPG / MADDPG at N60-M10: 180k instead of 420k
-# (validation NATU of the three expected-Q seeds plateaued at 150k-180k: policies/lia_maddpg-N60-M10.md).
+# (validation NATU of the three expected-Q seeds plateaued at 150k-180k: policies/seeds/lia_maddpg-imitation-N60-M10.md).
 # Wall-clock cap per run: 1200 s for LIA_MADDPG / MADDPG (about 210 timesteps/s at N60-M10 with
 # two workers), 600 s for the others (two workers on the two cores: about as much CPU each).
 # (The first pass ran with 420 s for every run; the runs it capped were continued from their

@@ -102,7 +102,7 @@ def test_a_wrong_algo_prefix_is_one_line_naming_both(tmp_path, capsys):
     from sb3_swarm import make_swarm_vec_env
 
     argv = ["evaluate", "--env", "N30-M5", "--scenarios", "1", "--methods"]
-    assert main([*argv, "dqn:policies/lia_maddpg-N60-M10.zip"]) == 2
+    assert main([*argv, "dqn:policies/seeds/lia_maddpg-imitation-N60-M10.zip"]) == 2
     err = capsys.readouterr().err.strip()
     assert "\n" not in err and "asks for dqn" in err and "written by lia_maddpg" in err, err
     plain = tmp_path / "plain_dqn.zip"  # SB3's own save: no swarm metadata

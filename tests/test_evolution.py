@@ -20,7 +20,7 @@ from sb3_swarm.imitation.evolution import (
 from sb3_swarm.storage.metadata import preset_configs
 from sb3_swarm.storage.runs import IMITATION_MODEL
 
-STUDENT = "policies/lia_maddpg-N60-M10.zip"
+STUDENT = "policies/seeds/lia_maddpg-imitation-N60-M10.zip"
 
 
 def small_world(model):

@@ -85,7 +85,7 @@ def test_bid_rounds_let_the_learned_bid_auction_drive_the_students_episodes(prot
     """With ``bid_rounds`` the student-driven episode is the one its learned-bid auction drives
     (a hand-run loop of :func:`bid_choices` with the protocol), not the one its argmax drives;
     labels stay the teacher's."""
-    model = LIA_MADDPG.load("policies/lia_maddpg-N60-M10.zip")
+    model = LIA_MADDPG.load("policies/seeds/lia_maddpg-imitation-N60-M10.zip")
     config = config_for_model(model.swarm_metadata, make_config(n_robots=12, n_tasks=3))
     actor = model.policy.actor
     oracle = make_heuristic("oracle")

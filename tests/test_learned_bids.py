@@ -15,7 +15,7 @@ from sb3_swarm.evaluation.methods import LearnedBidAuction, ModelPolicy, split_m
 from sb3_swarm.evaluation.report import markdown_table
 from sb3_swarm.heuristics import CBAAPolicy
 
-SHIPPED = "policies/lia_maddpg-N60-M10.zip"
+SHIPPED = "policies/seeds/lia_maddpg-imitation-N60-M10.zip"
 
 
 class FixedLogits(SwarmActor):

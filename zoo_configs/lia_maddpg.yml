@@ -34,7 +34,7 @@ N30-M5:
     phi3: 0.0
 
 N60-M10:
-  # The shipped policy's entry (policies/lia_maddpg-N60-M10.md). Tuned on N30-M5 validation
+  # The shipped policy's entry (policies/seeds/lia_maddpg-imitation-N60-M10.md). Tuned on N30-M5 validation
   # scenarios (seeds 90000+): the congestion term phi3 of the reward dominated the task reward
   # (about -1 per excess robot per step against at most 10 per binding) and taught robots to
   # avoid every popular task, so phi3 = 0 (the reward is then exactly phi1 x utility);
@@ -42,7 +42,7 @@ N60-M10:
   # eta = 0.01 carried the binding reward back too slowly (0.09 -> 0.30 NATU at equal budget);
   # actor_update = expected (the actor maximises the critic's Q averaged over a softmax of every
   # task) instead of the paper's straight-through Gumbel-softmax: at 120k timesteps it reached
-  # held-out NATU 0.553 vs 0.422 for Gumbel at 420k (policies/lia_maddpg-N60-M10.md).
+  # held-out NATU 0.553 vs 0.422 for Gumbel at 420k (policies/seeds/lia_maddpg-imitation-N60-M10.md).
   policy: MlpPolicy
   n_timesteps: 420000         # 7000 swarm steps x 60 robots
   n_envs: 1

@@ -49,7 +49,7 @@ N60-M10:
   policy_kwargs: "dict(net_arch=[128, 128], actor_arch='comm', comm_rounds=5, message_width=11, message_scope='bids')"
   imitation:
     teacher: oracle
-    warm_start: policies/lia_maddpg-N60-M10.zip
+    warm_start: policies/seeds/lia_maddpg-imitation-N60-M10.zip
     scales: [N60-M10, N45-M6, N150-M10, N240-M8]
     rounds: 3
     episodes: 24

@@ -1,4 +1,5 @@
-# LIA_MADDPG that coordinates: the shipped policy's recipe (policies/lia_maddpg-N60-M10.md).
+# LIA_MADDPG that coordinates: the imitation policy's recipe (policies/seeds/lia_maddpg-imitation-N60-M10.md;
+# the shipped policies/lia_maddpg-N60-M10.zip is it after zoo_configs/lia_maddpg_es.yml's evolution).
 #
 # Departures from zoo_configs/lia_maddpg.yml (the RL-only LIA_MADDPG of the paper comparison;
 # the paper's own settings are zoo_configs/lia_maddpg_paper.yml), each measured on validation

@@ -1,4 +1,4 @@
-# LIA_MADDPG fine-tuned on the swarm's return: the recipe of policies/lia_maddpg-es-N60-M10.zip
+# LIA_MADDPG fine-tuned on the swarm's return: the recipe of policies/lia_maddpg-N60-M10.zip
 # (issue 21).
 #
 # Departures from zoo_configs/lia_maddpg_dagger.yml (the recipe of the imitation student),

@@ -21,7 +21,7 @@ th.set_num_threads(1)
 
 p = argparse.ArgumentParser()
 p.add_argument("data")
-p.add_argument("--zip", default="policies/lia_maddpg-N60-M10.zip")
+p.add_argument("--zip", default="policies/seeds/lia_maddpg-imitation-N60-M10.zip")
 p.add_argument("--tau", type=float, default=0.0)  # 0: hard argmax labels
 p.add_argument("--min-gain", type=float, default=0.0)
 p.add_argument("--ce", type=float, default=1.0)

@@ -14,7 +14,7 @@ from sb3_swarm.storage.metadata import preset_configs
 
 th.set_num_threads(1)
 
-base = LIA_MADDPG.load("policies/lia_maddpg-N60-M10.zip").policy.actor
+base = LIA_MADDPG.load("policies/seeds/lia_maddpg-imitation-N60-M10.zip").policy.actor
 fitted = LIA_MADDPG.load(sys.argv[1])
 new, meta = fitted.policy.actor, fitted.swarm_metadata
 
