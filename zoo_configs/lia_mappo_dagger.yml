@@ -1,4 +1,5 @@
-# LIA_MAPPO that coordinates: the shipped policy's recipe (policies/lia_mappo-N60-M10.md).
+# LIA_MAPPO that coordinates: the imitation policy's recipe (policies/seeds/lia_mappo-imitation-N60-M10.md;
+# the shipped policies/lia_mappo-N60-M10.zip carries its actor after evolution strategies: its card).
 #
 # Departures from zoo_configs/lia_mappo.yml (the RL-only LIA_MAPPO of the paper comparison),
 # each measured on validation scenarios (seeds 90000+; benchmarks/RESULTS.md "Learned
