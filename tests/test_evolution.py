@@ -90,6 +90,21 @@ def test_evolve_model_synchronises_the_target_actor_and_keeps_the_history():
     assert not th.equal(model.policy.actor.net.out.weight, th.zeros_like(model.policy.actor.net.out.weight))
 
 
+def test_the_shipped_lia_mappo_and_lia_maddpg_students_evolve_alike():
+    """Evolution reads only the actor, and the two imitation policies carry the same one: the
+    shipped policies/lia_mappo-N60-M10.zip is the LIA_MADDPG run's evolved actor copied in."""
+    from sb3_swarm.mappo import LIA_MAPPO
+
+    models = [LIA_MADDPG.load(STUDENT), LIA_MAPPO.load("policies/seeds/lia_mappo-imitation-N60-M10.zip")]
+    settings = dict(scales=["N12-M3"], iterations=1, pairs=2, scenarios=1, subspace="output")
+    first, second = ([{**row, "seconds": 0} for row in evolve_model(model, **settings)] for model in models)
+    assert first == second and first[1]["step"] > 0
+    assert all(th.equal(p, q) for p, q in zip(*(m.policy.actor.parameters() for m in models)))
+    shipped = LIA_MAPPO.load("policies/lia_mappo-N60-M10.zip").policy.actor.state_dict()
+    evolved = LIA_MADDPG.load("policies/lia_maddpg-N60-M10.zip").policy.actor.state_dict()
+    assert all(th.equal(shipped[name], evolved[name]) for name in evolved)
+
+
 @pytest.mark.parametrize("field, value", [("iterations", 0), ("pairs", 1.5), ("sigma", 0.0),
                                           ("learning_rate", -1.0), ("subspace", "all"),
                                           ("scenarios", True)])
