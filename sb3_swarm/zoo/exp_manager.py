@@ -17,6 +17,8 @@ for a non-gymnasium multi-robot env:
 - checkpoints are atomic and carry the replay buffer; Ctrl-C (or SIGTERM) writes one and
   :meth:`learn` reports it; ``resume`` continues one;
 - every saved zip carries ``model.swarm_metadata``;
+- the yaml's ``imitation:`` and ``evolution:`` sections run DAgger and evolution strategies
+  before ``learn``; a run that evolves keeps the imitated model as ``imitation_model.zip``;
 - errors in the yaml are one clear :class:`TrainError`.
 """
 
