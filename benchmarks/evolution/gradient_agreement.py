@@ -1,0 +1,54 @@
+"""How much of one ES iteration's step is signal: the cosine between the gradient estimates of
+the same 16 antithetic directions (sigma 0.03, the affine subspace, centred ranks as in
+sb3_swarm.imitation.evolution.evolve) on two disjoint sets of training scenarios (8 at N30-M5 and
+8 at N60-M10 each, seeds 70000+), and the correlation of the 16 pair differences;
+benchmarks/RESULTS.md "Session 18".
+
+python benchmarks/evolution/gradient_agreement.py ZIP [SEED]
+"""
+
+import sys
+
+import numpy as np
+import torch as th
+
+from sb3_swarm import LIA_MADDPG
+from sb3_swarm.evaluation.evaluate import scenario_bounds
+from sb3_swarm.imitation.evolution import subspace_parameters, swarm_utility
+from sb3_swarm.imitation.model_actor import swarm_actor
+from sb3_swarm.storage.metadata import preset_configs
+
+
+def main() -> None:
+    zip_path, seed = sys.argv[1], int(sys.argv[2]) if len(sys.argv) > 2 else 0
+    th.set_num_threads(1)
+    model = LIA_MADDPG.load(zip_path)
+    actor = swarm_actor(model, "evolve")
+    configs = preset_configs(model.swarm_metadata, ["N30-M5", "N60-M10"])
+    params = subspace_parameters(actor, "affine")
+    theta = th.nn.utils.parameters_to_vector(params).detach().double().numpy()
+    directions = np.random.default_rng(100 + seed).standard_normal((16, theta.size))
+    vectors = [theta + sign * 0.03 * d for d in directions for sign in (1, -1)]
+    gradients, differences = [], []
+    for first in (70000 + 100 * seed, 70050 + 100 * seed):
+        seeds = list(range(first, first + 8))
+        bounds = np.concatenate([scenario_bounds(config, seeds) for config in configs])
+        fitness = np.empty(len(vectors))
+        for k, vector in enumerate(vectors):
+            th.nn.utils.vector_to_parameters(th.as_tensor(vector, dtype=th.float32), params)
+            utility = [swarm_utility(actor, config, s) for config in configs for s in seeds]
+            fitness[k] = np.mean(np.array(utility) / bounds)
+        paired = fitness.reshape(16, 2)
+        ranks = np.empty(paired.size)
+        ranks[np.argsort(paired.ravel())] = np.arange(paired.size)
+        ranks = (ranks / (paired.size - 1) - 0.5).reshape(paired.shape)
+        gradients.append(((ranks[:, 0] - ranks[:, 1])[:, None] * directions).sum(0))
+        differences.append(paired[:, 0] - paired[:, 1])
+    a, b = gradients
+    print(f"{zip_path}: gradient cosine between the two scenario sets "
+          f"{a @ b / np.linalg.norm(a) / np.linalg.norm(b):.3f}, correlation of the 16 pair "
+          f"differences {np.corrcoef(*differences)[0, 1]:.3f}")
+
+
+if __name__ == "__main__":
+    main()
