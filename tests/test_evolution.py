@@ -151,9 +151,8 @@ def test_zoo_yaml_evolution_runs_after_imitation_and_before_rl(tmp_path, capsys)
     model = LIA_MAPPO.load(next((tmp_path / "logs").rglob("N12-M3.zip")))
     assert model.evolution_history[1]["step"] > 0 and "natu N12-M3" in model.evolution_history[0]
     # the imitation policy evolution started from is kept beside it, differing in the subspace
-    start = LIA_MAPPO.load(next((tmp_path / "logs").rglob(IMITATION_MODEL)))
-    moved = [name for name, p in model.policy.actor.named_parameters()
-             if not th.equal(p, dict(start.policy.actor.named_parameters())[name])]
+    start = LIA_MAPPO.load(next((tmp_path / "logs").rglob(IMITATION_MODEL))).policy.actor.state_dict()
+    moved = [name for name, p in model.policy.actor.named_parameters() if not th.equal(p, start[name])]
     assert moved == [name for name, _ in model.policy.actor.named_parameters()
                      if name.startswith(SUBSPACES["output"])]
 

@@ -1,8 +1,8 @@
 """How much of one ES iteration's step is signal: the cosine between the gradient estimates of
-the same 16 antithetic directions (sigma 0.03, the affine subspace, centred ranks as in
-sb3_swarm.imitation.evolution.evolve) on two disjoint sets of training scenarios (8 at N30-M5 and
-8 at N60-M10 each, seeds 70000+), and the correlation of the 16 pair differences;
-benchmarks/RESULTS.md "Session 18".
+the same 16 antithetic directions (sigma 0.03, the affine subspace, centred ranks:
+sb3_swarm.imitation.evolution.rank_gradient, as in evolve) on two disjoint sets of training
+scenarios (8 at N30-M5 and 8 at N60-M10 each, seeds 70000+), and the correlation of the 16 pair
+differences; benchmarks/RESULTS.md "Session 18".
 
 python benchmarks/evolution/gradient_agreement.py ZIP [SEED]
 """
@@ -14,9 +14,11 @@ import torch as th
 
 from sb3_swarm import LIA_MADDPG
 from sb3_swarm.evaluation.evaluate import scenario_bounds
-from sb3_swarm.imitation.evolution import subspace_parameters, swarm_utility
+from sb3_swarm.imitation.evolution import rank_gradient, subspace_parameters, swarm_utility
 from sb3_swarm.imitation.model_actor import swarm_actor
 from sb3_swarm.storage.metadata import preset_configs
+
+SIGMA = 0.03
 
 
 def main() -> None:
@@ -28,7 +30,7 @@ def main() -> None:
     params = subspace_parameters(actor, "affine")
     theta = th.nn.utils.parameters_to_vector(params).detach().double().numpy()
     directions = np.random.default_rng(100 + seed).standard_normal((16, theta.size))
-    vectors = [theta + sign * 0.03 * d for d in directions for sign in (1, -1)]
+    vectors = [theta + sign * SIGMA * d for d in directions for sign in (1, -1)]
     gradients, differences = [], []
     for first in (70000 + 100 * seed, 70050 + 100 * seed):
         seeds = list(range(first, first + 8))
@@ -39,10 +41,7 @@ def main() -> None:
             utility = [swarm_utility(actor, config, s) for config in configs for s in seeds]
             fitness[k] = np.mean(np.array(utility) / bounds)
         paired = fitness.reshape(16, 2)
-        ranks = np.empty(paired.size)
-        ranks[np.argsort(paired.ravel())] = np.arange(paired.size)
-        ranks = (ranks / (paired.size - 1) - 0.5).reshape(paired.shape)
-        gradients.append(((ranks[:, 0] - ranks[:, 1])[:, None] * directions).sum(0))
+        gradients.append(rank_gradient(paired, directions, SIGMA))
         differences.append(paired[:, 0] - paired[:, 1])
     a, b = gradients
     print(f"{zip_path}: gradient cosine between the two scenario sets "

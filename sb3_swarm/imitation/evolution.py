@@ -87,6 +87,15 @@ def subspace_parameters(actor: nn.Module, subspace: str) -> list[nn.Parameter]:
     return params
 
 
+def rank_gradient(paired: np.ndarray, directions: np.ndarray, sigma: float) -> np.ndarray:
+    """The ES gradient estimate from the fitness of antithetic pairs (``paired[k]``: the actor
+    moved by ``+sigma`` and ``-sigma`` along ``directions[k]``), by centred ranks."""
+    ranks = np.empty(paired.size)
+    ranks[np.argsort(paired.ravel())] = np.arange(paired.size)
+    ranks = (ranks / (paired.size - 1) - 0.5).reshape(paired.shape)
+    return ((ranks[:, 0] - ranks[:, 1])[:, None] * directions).sum(0) / (len(paired) * sigma)
+
+
 def swarm_utility(actor: nn.Module, config: SwarmConfig, seed: int) -> float:
     """The swarm's utility in one episode (``seed``), every free robot taking the actor's
     argmax (only the free robots are scored)."""
@@ -195,11 +204,7 @@ def evolve(actor: nn.Module, configs: Sequence[SwarmConfig],
             utility = np.array(list(score(jobs))).reshape(len(vectors), len(scenarios))
             fitness = (utility / bounds).mean(-1)  # NATU
             base, paired = fitness[0], fitness[1:].reshape(settings.pairs, 2)
-            ranks = np.empty(paired.size)
-            ranks[np.argsort(paired.ravel())] = np.arange(paired.size)
-            ranks = (ranks / (paired.size - 1) - 0.5).reshape(paired.shape)
-            gradient = ((ranks[:, 0] - ranks[:, 1])[:, None] * directions).sum(0) / (
-                settings.pairs * settings.sigma)
+            gradient = rank_gradient(paired, directions, settings.sigma)
             first = 0.9 * first + 0.1 * gradient
             second = 0.999 * second + 0.001 * gradient**2
             theta = theta + settings.learning_rate * (first / (1 - 0.9**iteration)) / (
