@@ -4,10 +4,12 @@ actor with one process or two, and refuses bad settings by name."""
 
 import dataclasses
 
+import numpy as np
 import pytest
 import torch as th
 
 from sb3_swarm import LIA_MADDPG
+from sb3_swarm.envs.world import SwarmWorld
 from sb3_swarm.imitation.dagger import validate
 from sb3_swarm.imitation.evolution import (
     SUBSPACES,
@@ -16,7 +18,9 @@ from sb3_swarm.imitation.evolution import (
     evolve,
     evolve_model,
     subspace_parameters,
+    swarm_utilities,
 )
+from sb3_swarm.imitation.rollout import student_choices
 from sb3_swarm.storage.metadata import preset_configs
 from sb3_swarm.storage.runs import IMITATION_MODEL
 
@@ -35,6 +39,22 @@ def muted_student():
     with th.no_grad():
         model.policy.actor.net.out.weight.zero_()
     return model, small_world(model)
+
+
+def test_episodes_in_lockstep_score_as_one_at_a_time():
+    """The lockstep episodes of swarm_utilities each score what the student earns alone."""
+    model = LIA_MADDPG.load(STUDENT)
+    actor, config, seeds = model.policy.actor, small_world(model), [3, 4, 5, 6]
+    alone = []
+    for seed in seeds:
+        world = SwarmWorld(config)
+        world.reset(seed)
+        while not world.done:
+            world.step(student_choices(actor, world, world.observe()))
+        alone.append(world.utility().sum())
+    lockstep = swarm_utilities(actor, config, seeds)
+    assert len(set(alone)) == len(seeds)  # the episodes differ, so a mix-up would show
+    np.testing.assert_array_equal(lockstep, alone)
 
 
 def test_evolution_lifts_a_student_whose_output_layer_was_muted():

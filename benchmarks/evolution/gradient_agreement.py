@@ -14,7 +14,7 @@ import torch as th
 
 from sb3_swarm import LIA_MADDPG
 from sb3_swarm.evaluation.evaluate import scenario_bounds
-from sb3_swarm.imitation.evolution import rank_gradient, subspace_parameters, swarm_utility
+from sb3_swarm.imitation.evolution import rank_gradient, subspace_parameters, swarm_utilities
 from sb3_swarm.imitation.model_actor import swarm_actor
 from sb3_swarm.storage.metadata import preset_configs
 
@@ -38,8 +38,8 @@ def main() -> None:
         fitness = np.empty(len(vectors))
         for k, vector in enumerate(vectors):
             th.nn.utils.vector_to_parameters(th.as_tensor(vector, dtype=th.float32), params)
-            utility = [swarm_utility(actor, config, s) for config in configs for s in seeds]
-            fitness[k] = np.mean(np.array(utility) / bounds)
+            utility = np.concatenate([swarm_utilities(actor, config, seeds) for config in configs])
+            fitness[k] = np.mean(utility / bounds)
         paired = fitness.reshape(16, 2)
         gradients.append(rank_gradient(paired, directions, SIGMA))
         differences.append(paired[:, 0] - paired[:, 1])

@@ -34,7 +34,6 @@ from sb3_swarm.envs.config import SwarmConfig
 from sb3_swarm.envs.world import SwarmWorld
 from sb3_swarm.imitation.dagger import validate
 from sb3_swarm.imitation.model_actor import swarm_actor, sync_actor_target, trained_scales
-from sb3_swarm.imitation.rollout import student_choices
 
 EVOLUTION_SEED_BASE = 60_000  # training scenarios: seeds 60_000 + ..., below validation's 90_000
 SUBSPACES = {
@@ -96,28 +95,38 @@ def rank_gradient(paired: np.ndarray, directions: np.ndarray, sigma: float) -> n
     return ((ranks[:, 0] - ranks[:, 1])[:, None] * directions).sum(0) / (len(paired) * sigma)
 
 
-def swarm_utility(actor: nn.Module, config: SwarmConfig, seed: int) -> float:
-    """The swarm's utility in one episode (``seed``), every free robot taking the actor's
-    argmax (only the free robots are scored)."""
-    world = SwarmWorld(config)
-    world.reset(seed)
-    while not world.done:
-        world.step(student_choices(actor, world, world.observe()))
-    return float(world.utility().sum())
+def swarm_utilities(actor: nn.Module, config: SwarmConfig, seeds: Sequence[int]) -> np.ndarray:
+    """(len(seeds),) the swarm's utility in one episode per seed, every free robot taking the
+    actor's argmax (only the free robots are scored). The episodes run in lockstep, one actor
+    call a step for the free robots of all of them (the actor scores each robot on its own)."""
+    worlds = [SwarmWorld(config) for _ in seeds]
+    for world, seed in zip(worlds, seeds):
+        world.reset(seed)
+    while running := [world for world in worlds if not world.done]:
+        free = [~world.robot_bound for world in running]
+        obs = np.concatenate([world.observe() for world in running])
+        with th.no_grad():
+            best = actor.logits(th.as_tensor(obs), where=th.as_tensor(np.concatenate(free)))
+        parts = np.split(best.argmax(-1).numpy(), np.cumsum([mask.sum() for mask in free])[:-1])
+        for world, mask, part in zip(running, free, parts):
+            choices = world.robot_target.copy()
+            choices[mask] = part
+            world.step(choices)
+    return np.array([world.utility().sum() for world in worlds], dtype=float)
 
 
 class _Scorer:
-    """Scores parameter vectors of the subspace on one episode each (the swarm's utility), on
-    its own actor copy."""
+    """Scores parameter vectors of the subspace on episodes of one config (the swarm's utility
+    in each), on its own actor copy."""
 
     def __init__(self, actor: nn.Module, subspace: str) -> None:
         self.actor = copy.deepcopy(actor)
         self.params = subspace_parameters(self.actor, subspace)
 
-    def __call__(self, job: tuple[np.ndarray, SwarmConfig, int]) -> float:
-        vector, config, seed = job
+    def __call__(self, job: tuple[np.ndarray, SwarmConfig, list[int]]) -> np.ndarray:
+        vector, config, seeds = job
         th.nn.utils.vector_to_parameters(th.as_tensor(vector), self.params)
-        return swarm_utility(self.actor, config, seed)
+        return swarm_utilities(self.actor, config, seeds)
 
 
 _WORKER: dict[str, _Scorer] = {}
@@ -128,7 +137,7 @@ def _init_worker(actor: nn.Module, subspace: str) -> None:
     _WORKER["scorer"] = _Scorer(actor, subspace)
 
 
-def _score(job: tuple[np.ndarray, SwarmConfig, int]) -> float:
+def _score(job: tuple[np.ndarray, SwarmConfig, list[int]]) -> np.ndarray:
     return _WORKER["scorer"](job)
 
 
@@ -187,7 +196,7 @@ def evolve(actor: nn.Module, configs: Sequence[SwarmConfig],
     if workers > 1:
         pool = ProcessPoolExecutor(workers, multiprocessing.get_context("spawn"),
                                    initializer=_init_worker, initargs=(actor, settings.subspace))
-        score = partial(pool.map, _score, chunksize=4)
+        score = partial(pool.map, _score)
     else:
         pool, score = nullcontext(), partial(map, _Scorer(actor, settings.subspace))
     with pool:
@@ -196,12 +205,11 @@ def evolve(actor: nn.Module, configs: Sequence[SwarmConfig],
             directions = rng.standard_normal((settings.pairs, theta.size))
             offset = EVOLUTION_SEED_BASE + 1000 * seed + settings.scenarios * (iteration - 1)
             seeds = [offset + k for k in range(settings.scenarios)]
-            scenarios = [(config, s) for config in configs for s in seeds]
             bounds = np.concatenate([scenario_bounds(config, seeds) for config in configs])
             vectors = [v.astype(np.float32) for v in [theta] + [
                 theta + sign * settings.sigma * d for d in directions for sign in (1, -1)]]
-            jobs = [(v, c, s) for v in vectors for c, s in scenarios]
-            utility = np.array(list(score(jobs))).reshape(len(vectors), len(scenarios))
+            jobs = [(vector, config, seeds) for vector in vectors for config in configs]
+            utility = np.array(list(score(jobs))).reshape(len(vectors), -1)
             fitness = (utility / bounds).mean(-1)  # NATU
             base, paired = fitness[0], fitness[1:].reshape(settings.pairs, 2)
             gradient = rank_gradient(paired, directions, settings.sigma)
