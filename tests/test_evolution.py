@@ -14,6 +14,7 @@ from sb3_swarm.imitation.dagger import validate
 from sb3_swarm.imitation.evolution import (
     SUBSPACES,
     EvolutionConfig,
+    EvolutionInterrupted,
     check_evolution_settings,
     evolve,
     evolve_model,
@@ -39,6 +40,10 @@ def muted_student():
     with th.no_grad():
         model.policy.actor.net.out.weight.zero_()
     return model, small_world(model)
+
+
+def without_seconds(history):
+    return [{**row, "seconds": 0} for row in history]
 
 
 def test_episodes_in_lockstep_score_as_one_at_a_time():
@@ -77,8 +82,7 @@ def test_evolution_moves_only_its_subspace_and_is_the_same_with_two_workers():
     histories = [evolve(actor, [config], settings, seed=1, workers=workers)
                  for actor, workers in zip(actors, (1, 2))]
     assert histories[0][1]["step"] > 0
-    assert [{**row, "seconds": 0} for row in histories[0]] == \
-        [{**row, "seconds": 0} for row in histories[1]]
+    assert without_seconds(histories[0]) == without_seconds(histories[1])
     moved = {name for name, p in actors[0].named_parameters()
              if not th.equal(p, reference.get_parameter(name))}
     assert moved == {"net.out.weight", "net.out.bias"}
@@ -117,12 +121,80 @@ def test_the_shipped_lia_mappo_and_lia_maddpg_students_evolve_alike():
 
     models = [LIA_MADDPG.load(STUDENT), LIA_MAPPO.load("policies/seeds/lia_mappo-imitation-N60-M10.zip")]
     settings = dict(scales=["N12-M3"], iterations=1, pairs=2, scenarios=1, subspace="output")
-    first, second = ([{**row, "seconds": 0} for row in evolve_model(model, **settings)] for model in models)
+    first, second = (without_seconds(evolve_model(model, **settings)) for model in models)
     assert first == second and first[1]["step"] > 0
     assert all(th.equal(p, q) for p, q in zip(*(m.policy.actor.parameters() for m in models)))
     shipped = LIA_MAPPO.load("policies/lia_mappo-N60-M10.zip").policy.actor.state_dict()
     evolved = LIA_MADDPG.load("policies/lia_maddpg-N60-M10.zip").policy.actor.state_dict()
     assert all(th.equal(shipped[name], evolved[name]) for name in evolved)
+
+
+def test_an_interrupted_evolution_goes_on_to_the_same_end():
+    """Ctrl-C after iteration 2 of 4: the actor holds the best validated parameters so far, and
+    going on from the progress ends where the run that was not interrupted ends, bit for bit."""
+    _, config = muted_student()
+    settings = EvolutionConfig(iterations=4, pairs=2, scenarios=1, sigma=0.1, learning_rate=0.1,
+                               subspace="output", validate_every=1)
+    whole, stopped = (LIA_MADDPG.load(STUDENT).policy.actor for _ in range(2))
+    history = evolve(whole, [config], settings, seed=2, validation=[config], validation_scenarios=2)
+
+    def ctrl_c(row):
+        if row["iteration"] == 2:
+            raise KeyboardInterrupt
+
+    with pytest.raises(EvolutionInterrupted) as stop:
+        evolve(stopped, [config], settings, seed=2, validation=[config], validation_scenarios=2,
+               on_iteration=ctrl_c)
+    progress = stop.value.progress
+    assert without_seconds(progress.history) == without_seconds(history[:3])
+    held = th.nn.utils.parameters_to_vector(subspace_parameters(stopped, "output"))
+    assert th.equal(held, th.as_tensor(progress.best_theta, dtype=th.float32))
+    resumed = evolve(stopped, [config], settings, seed=2, validation=[config],
+                     validation_scenarios=2, progress=progress)
+    assert without_seconds(resumed) == without_seconds(history)
+    assert all(th.equal(p, q) for p, q in zip(whole.parameters(), stopped.parameters()))
+
+
+def test_zoo_yaml_evolution_interrupted_resumes_where_it_stopped(tmp_path, capsys, monkeypatch):
+    """Ctrl-C inside the second iteration of a yaml run's evolution leaves a checkpoint; --resume
+    goes on from iteration 1 and ends with the actor an uninterrupted evolution of the same
+    imitation policy ends with."""
+    from test_imitation import IMITATION_YAML
+
+    from sb3_swarm.imitation import evolution
+    from sb3_swarm.mappo import LIA_MAPPO
+    from sb3_swarm.train import train
+
+    settings = {"iterations": 3, "pairs": 2, "scenarios": 1, "subspace": "output",
+                "validation_scales": ["N12-M3"], "validation_scenarios": 2, "validate_every": 1}
+    conf = tmp_path / "lia_mappo.yml"
+    conf.write_text(IMITATION_YAML.replace(
+        "{IMITATION}", "{teacher: oracle, rounds: 1, episodes: 2, epochs: 1}\n  evolution: "
+        + str(settings).replace("'", "")))
+    calls, rank_gradient = [], evolution.rank_gradient
+
+    def ctrl_c_in_the_second_iteration(*args):  # rank_gradient runs once an iteration
+        calls.append(1)
+        if len(calls) == 2:
+            raise KeyboardInterrupt
+        return rank_gradient(*args)
+
+    monkeypatch.setattr(evolution, "rank_gradient", ctrl_c_in_the_second_iteration)
+    argv = ["--algo", "lia_mappo", "--env", "N12-M3", "--conf", str(conf), "--seed", "1",
+            "-f", str(tmp_path / "logs"), "--eval-freq", "100000", "--verbose", "0"]
+    stopped = train(argv)
+    assert stopped.interrupted
+    assert "Interrupted in evolution after 1 iterations" in capsys.readouterr().err
+    resumed = train(["--resume", str(stopped.save_path), "--verbose", "0"])
+    assert not resumed.interrupted and len(calls) == 2 + 2  # iterations 2 and 3, not again 1
+    assert "Resuming evolution after 1 iterations" in capsys.readouterr().out
+    reference = LIA_MAPPO.load(stopped.save_path / IMITATION_MODEL)
+    history = evolve_model(reference, seed=1, **settings)
+    model = LIA_MAPPO.load(resumed.model_path)
+    assert without_seconds(model.evolution_history) == without_seconds(history)
+    assert model.evolution_progress is None
+    assert all(th.equal(p, q) for p, q in zip(model.policy.actor.parameters(),
+                                               reference.policy.actor.parameters()))
 
 
 @pytest.mark.parametrize("field, value", [("iterations", 0), ("pairs", 1.5), ("sigma", 0.0),

@@ -19,6 +19,7 @@ from __future__ import annotations
 import copy
 import dataclasses
 import multiprocessing
+import signal
 import time
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor
@@ -133,6 +134,7 @@ _WORKER: dict[str, _Scorer] = {}
 
 
 def _init_worker(actor: nn.Module, subspace: str) -> None:
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's to handle
     th.set_num_threads(1)
     _WORKER["scorer"] = _Scorer(actor, subspace)
 
@@ -141,11 +143,35 @@ def _score(job: tuple[np.ndarray, SwarmConfig, list[int]]) -> np.ndarray:
     return _WORKER["scorer"](job)
 
 
+@dataclass
+class EvolutionProgress:
+    """Where :func:`evolve` stands after ``len(history) - 1`` iterations: what it needs to go on
+    from there bit for bit (the parameters, Adam's moments, the best validated parameters)."""
+
+    history: list[dict]
+    start_theta: np.ndarray
+    theta: np.ndarray
+    first: np.ndarray
+    second: np.ndarray
+    best_mean: float
+    best_theta: np.ndarray
+
+
+class EvolutionInterrupted(KeyboardInterrupt):
+    """Ctrl-C (or SIGTERM turned into it) inside :func:`evolve`: the actor holds the best
+    validated parameters so far, ``progress`` the state to go on from."""
+
+    def __init__(self, progress: EvolutionProgress) -> None:
+        super().__init__(f"evolution interrupted after {len(progress.history) - 1} iterations")
+        self.progress = progress
+
+
 def evolve(actor: nn.Module, configs: Sequence[SwarmConfig],
            settings: EvolutionConfig | None = None, seed: int = 0,
            validation: Sequence[SwarmConfig] = (), validation_scenarios: int = 30,
            workers: int = 1, verbose: int = 0,
-           on_iteration: Callable[[dict], None] | None = None) -> list[dict]:
+           on_iteration: Callable[[dict], None] | None = None,
+           progress: EvolutionProgress | None = None) -> list[dict]:
     """Fine-tune ``actor`` in place on the swarm's return; it ends with the parameters of the
     best validation mean NATU seen (the start included), or the last ones without validation.
 
@@ -165,12 +191,20 @@ def evolve(actor: nn.Module, configs: Sequence[SwarmConfig],
         Processes scoring side by side (the result does not depend on it).
     on_iteration
         Called with each iteration's row (to save the actor, say).
+    progress
+        An interrupted run's :class:`EvolutionProgress` (with the same arguments): it goes on
+        from there and ends as the uninterrupted run would, bit for bit.
 
     Returns
     -------
     One dict per iteration (the first is the start, ``iteration`` 0): ``base`` (the actor's own
     training fitness), ``perturbed`` (the mean of the perturbed ones), ``step`` (distance moved
     from the start), ``seconds`` and, where validated, the validation NATU.
+
+    Raises
+    ------
+    EvolutionInterrupted
+        On Ctrl-C, with the progress of the last whole iteration.
     """
     from sb3_swarm.evaluation.evaluate import scenario_bounds  # evaluation imports imitation
 
@@ -182,17 +216,30 @@ def evolve(actor: nn.Module, configs: Sequence[SwarmConfig],
     if not 0 <= seed < 30:
         raise ValueError(f"seed={seed!r}: must be in [0, 30) (training seeds stay below 90000)")
     params = subspace_parameters(actor, settings.subspace)
-    theta = th.nn.utils.parameters_to_vector(params).detach().double().numpy()
-    start_theta, rng = theta.copy(), np.random.default_rng(seed)
-    first, second = np.zeros_like(theta), np.zeros_like(theta)
+
+    def put(vector: np.ndarray) -> None:
+        th.nn.utils.vector_to_parameters(th.as_tensor(vector, dtype=th.float32), params)
 
     def validated(vector: np.ndarray) -> dict[str, float]:
-        th.nn.utils.vector_to_parameters(th.as_tensor(vector, dtype=th.float32), params)
+        put(vector)
         return validate(actor, validation, validation_scenarios, baseline=None)
 
-    start = validated(theta) if validation else {}
-    best_mean, best_theta = (float(np.mean(list(start.values()))) if start else -np.inf), theta
-    history, seconds = [{"iteration": 0, **start}], 0.0
+    if progress is None:
+        theta = th.nn.utils.parameters_to_vector(params).detach().double().numpy()
+        start = validated(theta) if validation else {}
+        best_mean = float(np.mean(list(start.values()))) if start else -np.inf
+        progress = EvolutionProgress([{"iteration": 0, **start}], theta.copy(), theta,
+                                     np.zeros_like(theta), np.zeros_like(theta), best_mean, theta)
+    elif progress.theta.size != sum(p.numel() for p in params):
+        raise ValueError(f"progress has {progress.theta.size} parameters, the actor's "
+                         f"{settings.subspace} subspace {sum(p.numel() for p in params)}")
+    history, start_theta = list(progress.history), progress.start_theta
+    theta, first, second = progress.theta, progress.first, progress.second
+    best_mean, best_theta = progress.best_mean, progress.best_theta
+    done, seconds = len(history) - 1, history[-1].get("seconds", 0.0)
+    rng = np.random.default_rng(seed)
+    for _ in range(done):  # the directions the iterations done drew
+        rng.standard_normal((settings.pairs, theta.size))
     if workers > 1:
         pool = ProcessPoolExecutor(workers, multiprocessing.get_context("spawn"),
                                    initializer=_init_worker, initargs=(actor, settings.subspace))
@@ -200,40 +247,48 @@ def evolve(actor: nn.Module, configs: Sequence[SwarmConfig],
     else:
         pool, score = nullcontext(), partial(map, _Scorer(actor, settings.subspace))
     with pool:
-        for iteration in range(1, settings.iterations + 1):
-            clock = time.perf_counter()
-            directions = rng.standard_normal((settings.pairs, theta.size))
-            offset = EVOLUTION_SEED_BASE + 1000 * seed + settings.scenarios * (iteration - 1)
-            seeds = [offset + k for k in range(settings.scenarios)]
-            bounds = np.concatenate([scenario_bounds(config, seeds) for config in configs])
-            vectors = [v.astype(np.float32) for v in [theta] + [
-                theta + sign * settings.sigma * d for d in directions for sign in (1, -1)]]
-            jobs = [(vector, config, seeds) for vector in vectors for config in configs]
-            utility = np.array(list(score(jobs))).reshape(len(vectors), -1)
-            fitness = (utility / bounds).mean(-1)  # NATU
-            base, paired = fitness[0], fitness[1:].reshape(settings.pairs, 2)
-            gradient = rank_gradient(paired, directions, settings.sigma)
-            first = 0.9 * first + 0.1 * gradient
-            second = 0.999 * second + 0.001 * gradient**2
-            theta = theta + settings.learning_rate * (first / (1 - 0.9**iteration)) / (
-                np.sqrt(second / (1 - 0.999**iteration)) + 1e-8)
-            seconds += time.perf_counter() - clock
-            row = {"iteration": iteration, "base": float(base), "perturbed": float(paired.mean()),
-                   "step": float(np.linalg.norm(theta - start_theta)), "seconds": seconds}
-            if validation and (iteration % settings.validate_every == 0
-                               or iteration == settings.iterations):
-                row.update(validated(theta))
-                mean = float(np.mean([row[k] for k in start]))
-                if mean > best_mean:
-                    best_mean, best_theta = mean, theta.copy()
-            history.append(row)
-            if on_iteration is not None:
-                on_iteration(row)
-            if verbose:
-                print({k: round(v, 4) if isinstance(v, float) else v for k, v in row.items()},
-                      flush=True)
-    final = best_theta if validation else theta
-    th.nn.utils.vector_to_parameters(th.as_tensor(final, dtype=th.float32), params)
+        try:
+            for iteration in range(done + 1, settings.iterations + 1):
+                clock = time.perf_counter()
+                directions = rng.standard_normal((settings.pairs, theta.size))
+                offset = EVOLUTION_SEED_BASE + 1000 * seed + settings.scenarios * (iteration - 1)
+                seeds = [offset + k for k in range(settings.scenarios)]
+                bounds = np.concatenate([scenario_bounds(config, seeds) for config in configs])
+                vectors = [v.astype(np.float32) for v in [theta] + [
+                    theta + sign * settings.sigma * d for d in directions for sign in (1, -1)]]
+                jobs = [(vector, config, seeds) for vector in vectors for config in configs]
+                utility = np.array(list(score(jobs))).reshape(len(vectors), -1)
+                fitness = (utility / bounds).mean(-1)  # NATU
+                base, paired = fitness[0], fitness[1:].reshape(settings.pairs, 2)
+                gradient = rank_gradient(paired, directions, settings.sigma)
+                first = 0.9 * first + 0.1 * gradient
+                second = 0.999 * second + 0.001 * gradient**2
+                theta = theta + settings.learning_rate * (first / (1 - 0.9**iteration)) / (
+                    np.sqrt(second / (1 - 0.999**iteration)) + 1e-8)
+                seconds += time.perf_counter() - clock
+                row = {"iteration": iteration, "base": float(base),
+                       "perturbed": float(paired.mean()),
+                       "step": float(np.linalg.norm(theta - start_theta)), "seconds": seconds}
+                if validation and (iteration % settings.validate_every == 0
+                                   or iteration == settings.iterations):
+                    row.update(validated(theta))
+                    mean = float(np.mean([row[k] for k in history[0] if k != "iteration"]))
+                    if mean > best_mean:
+                        best_mean, best_theta = mean, theta.copy()
+                history.append(row)
+                progress = EvolutionProgress(list(history), start_theta, theta, first, second,
+                                             best_mean, best_theta)
+                if on_iteration is not None:
+                    on_iteration(row)
+                if verbose:
+                    print({k: round(v, 4) if isinstance(v, float) else v for k, v in row.items()},
+                          flush=True)
+        except KeyboardInterrupt:
+            if workers > 1:
+                pool.shutdown(wait=True, cancel_futures=True)  # the jobs running finish
+            put(progress.best_theta if validation else progress.theta)
+            raise EvolutionInterrupted(progress) from None
+    put(best_theta if validation else theta)
     return history
 
 
@@ -262,9 +317,12 @@ def check_evolution_settings(settings: dict) -> None:
 
 def evolve_model(model, scales: Sequence[str] | None = None, seed: int = 0, verbose: int = 0,
                  validation_scales: Sequence[str] = (), validation_scenarios: int = 30,
-                 workers: int = 1, **settings) -> list[dict]:
+                 workers: int = 1, progress: EvolutionProgress | None = None,
+                 **settings) -> list[dict]:
     """:func:`evolve` a swarm model's actor (after imitation, say); the actor's target network,
-    if any, is synchronised and the history kept as ``model.evolution_history``.
+    if any, is synchronised and the history kept as ``model.evolution_history``. Interrupted,
+    the model keeps where it stopped as ``model.evolution_progress`` (saved with it), for
+    ``progress`` to go on from.
 
     Parameters
     ----------
@@ -272,7 +330,7 @@ def evolve_model(model, scales: Sequence[str] | None = None, seed: int = 0, verb
         The model; its ``swarm_metadata`` fixes the observation fields of the worlds.
     scales
         Presets whose episodes are the fitness; ``None``: the scale the model was built for.
-    seed, verbose, workers
+    seed, verbose, workers, progress
         As in :func:`evolve`.
     validation_scales, validation_scenarios
         Presets at which the actor is validated (and the best parameters kept).
@@ -286,8 +344,14 @@ def evolve_model(model, scales: Sequence[str] | None = None, seed: int = 0, verb
                               **settings})
     meta, actor = model.swarm_metadata, swarm_actor(model, "evolve")
     scales = trained_scales(model) if scales is None else scales
-    history = evolve(actor, preset_configs(meta, scales), EvolutionConfig(**settings), seed,
-                     preset_configs(meta, validation_scales), validation_scenarios, workers, verbose)
-    sync_actor_target(model)
-    model.evolution_history = history
+    try:
+        history = evolve(actor, preset_configs(meta, scales), EvolutionConfig(**settings), seed,
+                         preset_configs(meta, validation_scales), validation_scenarios, workers,
+                         verbose, progress=progress)
+    except EvolutionInterrupted as stop:
+        model.evolution_progress, model.evolution_history = stop.progress, stop.progress.history
+        raise
+    finally:
+        sync_actor_target(model)
+    model.evolution_progress, model.evolution_history = None, history
     return history

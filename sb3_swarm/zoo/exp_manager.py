@@ -393,17 +393,22 @@ class SwarmExperimentManager(ExperimentManager):
             signal.signal(signal.SIGINT, signal.default_int_handler)
         except ValueError:  # not the main thread
             previous = previous_int = None
+        imitating = self.imitation is not None and self.resume is None
         try:
-            if self.imitation is not None and self.resume is None:
+            if imitating:
                 history = imitate(model, seed=self.seed or 0, verbose=self.verbose, **self.imitation)
                 print(f"Imitation of {self.imitation.get('teacher', 'oracle')}: "
                       f"{history[-1]['samples']} samples, loss {history[-1]['loss']:.3f}")
                 if self.evolution is not None:  # the start of evolution, kept to compare with
                     atomic_save_model(self.attach_metadata(model),
                                       os.path.join(self.save_path, IMITATION_MODEL))
-            if self.evolution is not None and self.resume is None:
+            imitating = False
+            progress = getattr(model, "evolution_progress", None)  # a checkpoint's, mid-evolution
+            if self.evolution is not None and (self.resume is None or progress is not None):
+                if progress is not None:
+                    print(f"Resuming evolution after {len(progress.history) - 1} iterations")
                 history = evolve_model(model, seed=self.seed or 0, verbose=self.verbose,
-                                       **self.evolution)
+                                       progress=progress, **self.evolution)
                 print(f"Evolution strategies: {len(history) - 1} iterations, moved "
                       f"{history[-1]['step']:.3f} from the start")
             model.learn(total, **kwargs)
@@ -412,10 +417,16 @@ class SwarmExperimentManager(ExperimentManager):
             for callback in self.callbacks:  # close a progress bar before printing
                 if isinstance(callback, TrainingProgressCallback):
                     callback.on_training_end()
+            if imitating:  # DAgger changed the actor already: no state to go on from
+                print("Interrupted during imitation: nothing to resume, run the command again",
+                      file=sys.stderr)
+                return
             path = self.save_checkpoint(model)
-            print(f"Interrupted at {model.num_timesteps} timesteps: checkpoint (model and replay "
-                  f"buffer) saved in {path}\nContinue with: sb3-swarm train --resume "
-                  f"{self.save_path}", file=sys.stderr)
+            progress = getattr(model, "evolution_progress", None)
+            where = (f"in evolution after {len(progress.history) - 1} iterations"
+                     if progress is not None else f"at {model.num_timesteps} timesteps")
+            print(f"Interrupted {where}: checkpoint (model and replay buffer) saved in {path}\n"
+                  f"Continue with: sb3-swarm train --resume {self.save_path}", file=sys.stderr)
         finally:
             if previous is not None:
                 signal.signal(signal.SIGTERM, previous)
