@@ -139,7 +139,7 @@ def test_an_interrupted_evolution_goes_on_to_the_same_end():
     history = evolve(whole, [config], settings, seed=2, validation=[config], validation_scenarios=2)
 
     def ctrl_c(row):
-        if row["iteration"] == 2:
+        if row.get("iteration") == 2:
             raise KeyboardInterrupt
 
     with pytest.raises(EvolutionInterrupted) as stop:
@@ -225,6 +225,7 @@ def test_evolution_refuses_an_actor_without_the_subspace_and_a_seed_out_of_range
 
 
 def test_zoo_yaml_evolution_runs_after_imitation_and_before_rl(tmp_path, capsys):
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
     from test_imitation import IMITATION_YAML
 
     from sb3_swarm.cli import main
@@ -236,10 +237,17 @@ def test_zoo_yaml_evolution_runs_after_imitation_and_before_rl(tmp_path, capsys)
         "{iterations: 1, pairs: 2, scenarios: 1, subspace: output, validation_scales: [N12-M3], "
         "validation_scenarios: 2}"))
     argv = ["train", "--algo", "lia_mappo", "--env", "N12-M3", "--conf", str(conf), "--seed", "0",
-            "-f", str(tmp_path / "logs"), "--eval-freq", "100000"]
+            "-f", str(tmp_path / "logs"), "--eval-freq", "100000", "-tb", str(tmp_path / "tb")]
     assert main(argv) == 0
     out = capsys.readouterr().out
     assert out.index("Imitation of oracle") < out.index("Evolution strategies: 1 iterations")
+    # the iterations are logged in the run's one tensorboard folder, beside the validations
+    (run,) = (tmp_path / "tb" / "N12-M3").iterdir()
+    events = EventAccumulator(str(run))
+    events.Reload()
+    tags = set(events.Tags()["scalars"])
+    assert {"evolution/base", "evolution/step", "evolution/natu_N12-M3", "eval/natu"} <= tags
+    assert [event.step for event in events.Scalars("evolution/natu_N12-M3")] == [0, 1]
     model = LIA_MAPPO.load(next((tmp_path / "logs").rglob("N12-M3.zip")))
     assert model.evolution_history[1]["step"] > 0 and "natu N12-M3" in model.evolution_history[0]
     # the imitation policy evolution started from is kept beside it, differing in the subspace

@@ -190,7 +190,8 @@ def evolve(actor: nn.Module, configs: Sequence[SwarmConfig],
     workers
         Processes scoring side by side (the result does not depend on it).
     on_iteration
-        Called with each iteration's row (to save the actor, say).
+        Called with each row of the history as it is made, the start's first (to log it,
+        say); a resumed run goes on with the rows after its ``progress``.
     progress
         An interrupted run's :class:`EvolutionProgress` (with the same arguments): it goes on
         from there and ends as the uninterrupted run would, bit for bit.
@@ -230,6 +231,8 @@ def evolve(actor: nn.Module, configs: Sequence[SwarmConfig],
         best_mean = float(np.mean(list(start.values()))) if start else -np.inf
         progress = EvolutionProgress([{"iteration": 0, **start}], theta.copy(), theta,
                                      np.zeros_like(theta), np.zeros_like(theta), best_mean, theta)
+        if on_iteration is not None:
+            on_iteration(progress.history[0])
     elif progress.theta.size != sum(p.numel() for p in params):
         raise ValueError(f"progress has {progress.theta.size} parameters, the actor's "
                          f"{settings.subspace} subspace {sum(p.numel() for p in params)}")
@@ -318,7 +321,7 @@ def check_evolution_settings(settings: dict) -> None:
 def evolve_model(model, scales: Sequence[str] | None = None, seed: int = 0, verbose: int = 0,
                  validation_scales: Sequence[str] = (), validation_scenarios: int = 30,
                  workers: int = 1, progress: EvolutionProgress | None = None,
-                 **settings) -> list[dict]:
+                 on_iteration: Callable[[dict], None] | None = None, **settings) -> list[dict]:
     """:func:`evolve` a swarm model's actor (after imitation, say); the actor's target network,
     if any, is synchronised and the history kept as ``model.evolution_history``. Interrupted,
     the model keeps where it stopped as ``model.evolution_progress`` (saved with it), for
@@ -330,7 +333,7 @@ def evolve_model(model, scales: Sequence[str] | None = None, seed: int = 0, verb
         The model; its ``swarm_metadata`` fixes the observation fields of the worlds.
     scales
         Presets whose episodes are the fitness; ``None``: the scale the model was built for.
-    seed, verbose, workers, progress
+    seed, verbose, workers, progress, on_iteration
         As in :func:`evolve`.
     validation_scales, validation_scenarios
         Presets at which the actor is validated (and the best parameters kept).
@@ -347,7 +350,7 @@ def evolve_model(model, scales: Sequence[str] | None = None, seed: int = 0, verb
     try:
         history = evolve(actor, preset_configs(meta, scales), EvolutionConfig(**settings), seed,
                          preset_configs(meta, validation_scales), validation_scenarios, workers,
-                         verbose, progress=progress)
+                         verbose, on_iteration, progress)
     except EvolutionInterrupted as stop:
         model.evolution_progress, model.evolution_history = stop.progress, stop.progress.history
         raise

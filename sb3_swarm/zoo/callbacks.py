@@ -319,3 +319,22 @@ class TrainingProgressCallback(BaseCallback):
     def _on_training_end(self) -> None:
         if self.progress is not None:
             self.progress.close()
+
+
+def evolution_logging(model: Any, resume: bool) -> Callable[[dict], None]:
+    """Give ``model`` the logger its ``learn`` would make (stdout, tensorboard: the same run) and
+    return an ``on_iteration`` hook that records each row of the evolution's history there
+    (``evolution/base``, ``evolution/natu_N60-M10``, ..., at step = iteration)."""
+    from stable_baselines3.common.utils import configure_logger
+
+    logger = configure_logger(model.verbose, model.tensorboard_log, model.algo_name.upper(),
+                              reset_num_timesteps=not resume)
+    model.set_logger(logger)
+
+    def record(row: dict) -> None:
+        for key, value in row.items():
+            if key != "iteration":
+                logger.record(f"evolution/{key.replace(' ', '_')}", value)
+        logger.dump(step=row["iteration"])
+
+    return record

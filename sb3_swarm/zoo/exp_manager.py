@@ -63,6 +63,7 @@ from sb3_swarm.zoo.callbacks import (
     SwarmEvalCallback,
     TrainingProgressCallback,
     TrialSwarmEvalCallback,
+    evolution_logging,
 )
 from sb3_swarm.zoo.monitor import SwarmVecMonitor
 from sb3_swarm.zoo.registration import hyperparameter_keys
@@ -407,8 +408,9 @@ class SwarmExperimentManager(ExperimentManager):
             if self.evolution is not None and (self.resume is None or progress is not None):
                 if progress is not None:
                     print(f"Resuming evolution after {len(progress.history) - 1} iterations")
-                history = evolve_model(model, seed=self.seed or 0, verbose=self.verbose,
-                                       progress=progress, **self.evolution)
+                history = evolve_model(model, seed=self.seed or 0, progress=progress,
+                                       on_iteration=evolution_logging(model, self.resume is not None),
+                                       **self.evolution)
                 print(f"Evolution strategies: {len(history) - 1} iterations, moved "
                       f"{history[-1]['step']:.3f} from the start")
             model.learn(total, **kwargs)
