@@ -17,9 +17,10 @@
 #   rollouts) lowered the student, because all robots share the change (RESULTS, session 10).
 # - RL with the critic: none. n_timesteps only fills the warm-up (learning_starts); the zip is
 #   the evolved policy in LIA_MADDPG's frame.
-# Measured from scratch at seeds 0, 1, 2 with 20 iterations (RESULTS "Session 18"): held-out gain
-# over each seed's own imitation policy +0.005 / +0.010 / +0.005 / +0.005 NATU on average from
-# N30-M5 to N300-M10 (seed 2 kept its start); the run writes imitation_model.zip beside its model.
+# Measured from scratch at seeds 0, 1, 2 with these 40 iterations (RESULTS "Session 19"): held-out
+# gain over each seed's own imitation policy +0.006 / +0.011 / +0.006 / +0.006 NATU on average from
+# N30-M5 to N300-M10 (seed 2 kept its start); the run writes imitation_model.zip beside its model,
+# logs each iteration (evolution/* in tensorboard) and resumes an interrupted evolution.
 # Units as in SB3 (docs/design.md §4): n_timesteps, learning_starts, buffer_size count robot
 # transitions; batch_size counts sampled swarm steps.
 
