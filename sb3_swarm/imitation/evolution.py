@@ -156,6 +156,13 @@ class EvolutionProgress:
     best_mean: float
     best_theta: np.ndarray
 
+    @classmethod
+    def start(cls, theta: np.ndarray, validation: dict[str, float]) -> EvolutionProgress:
+        """Before the first iteration, at ``theta`` validated as ``validation`` (``{}``: not)."""
+        best_mean = float(np.mean(list(validation.values()))) if validation else -np.inf
+        return cls([{"iteration": 0, **validation}], theta.copy(), theta, np.zeros_like(theta),
+                   np.zeros_like(theta), best_mean, theta)
+
 
 class EvolutionInterrupted(KeyboardInterrupt):
     """Ctrl-C (or SIGTERM turned into it) inside :func:`evolve`: the actor holds the best
@@ -164,6 +171,39 @@ class EvolutionInterrupted(KeyboardInterrupt):
     def __init__(self, progress: EvolutionProgress) -> None:
         super().__init__(f"evolution interrupted after {len(progress.history) - 1} iterations")
         self.progress = progress
+
+
+def _scoring(actor: nn.Module, subspace: str, workers: int):
+    """``(pool, score)``: a context for the pool (or none) and a map of jobs to utilities."""
+    if workers == 1:
+        return nullcontext(), partial(map, _Scorer(actor, subspace))
+    pool = ProcessPoolExecutor(workers, multiprocessing.get_context("spawn"),
+                               initializer=_init_worker, initargs=(actor, subspace))
+    return pool, partial(pool.map, _score)
+
+
+def _fitness(score: Callable, theta: np.ndarray, directions: np.ndarray, sigma: float,
+             configs: Sequence[SwarmConfig], seeds: list[int]) -> np.ndarray:
+    """NATU on ``seeds`` at every config of ``theta`` (first), then of ``theta`` moved by
+    ``+sigma`` and ``-sigma`` along each direction."""
+    from sb3_swarm.evaluation.evaluate import scenario_bounds  # evaluation imports imitation
+
+    bounds = np.concatenate([scenario_bounds(config, seeds) for config in configs])
+    vectors = [v.astype(np.float32) for v in [theta] + [
+        theta + sign * sigma * d for d in directions for sign in (1, -1)]]
+    jobs = [(vector, config, seeds) for vector in vectors for config in configs]
+    utility = np.array(list(score(jobs))).reshape(len(vectors), -1)
+    return (utility / bounds).mean(-1)
+
+
+def _adam(theta: np.ndarray, first: np.ndarray, second: np.ndarray, gradient: np.ndarray,
+          learning_rate: float, iteration: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """One Adam step up ``gradient``: the new parameters and moments."""
+    first = 0.9 * first + 0.1 * gradient
+    second = 0.999 * second + 0.001 * gradient**2
+    theta = theta + learning_rate * (first / (1 - 0.9**iteration)) / (
+        np.sqrt(second / (1 - 0.999**iteration)) + 1e-8)
+    return theta, first, second
 
 
 def evolve(actor: nn.Module, configs: Sequence[SwarmConfig],
@@ -193,8 +233,8 @@ def evolve(actor: nn.Module, configs: Sequence[SwarmConfig],
         Called with each row of the history as it is made, the start's first (to log it,
         say); a resumed run goes on with the rows after its ``progress``.
     progress
-        An interrupted run's :class:`EvolutionProgress` (with the same arguments): it goes on
-        from there and ends as the uninterrupted run would, bit for bit.
+        The :class:`EvolutionProgress` of a run that raised :class:`EvolutionInterrupted` (on
+        Ctrl-C) with the same arguments: it goes on from there to the same end, bit for bit.
 
     Returns
     -------
@@ -202,13 +242,7 @@ def evolve(actor: nn.Module, configs: Sequence[SwarmConfig],
     training fitness), ``perturbed`` (the mean of the perturbed ones), ``step`` (distance moved
     from the start), ``seconds`` and, where validated, the validation NATU.
 
-    Raises
-    ------
-    EvolutionInterrupted
-        On Ctrl-C, with the progress of the last whole iteration.
     """
-    from sb3_swarm.evaluation.evaluate import scenario_bounds  # evaluation imports imitation
-
     settings = settings or EvolutionConfig()
     if not configs:
         raise ValueError("evolve needs at least one config to score in")
@@ -227,28 +261,17 @@ def evolve(actor: nn.Module, configs: Sequence[SwarmConfig],
 
     if progress is None:
         theta = th.nn.utils.parameters_to_vector(params).detach().double().numpy()
-        start = validated(theta) if validation else {}
-        best_mean = float(np.mean(list(start.values()))) if start else -np.inf
-        progress = EvolutionProgress([{"iteration": 0, **start}], theta.copy(), theta,
-                                     np.zeros_like(theta), np.zeros_like(theta), best_mean, theta)
+        progress = EvolutionProgress.start(theta, validated(theta) if validation else {})
         if on_iteration is not None:
             on_iteration(progress.history[0])
-    elif progress.theta.size != sum(p.numel() for p in params):
-        raise ValueError(f"progress has {progress.theta.size} parameters, the actor's "
-                         f"{settings.subspace} subspace {sum(p.numel() for p in params)}")
+    elif progress.theta.size != (size := sum(p.numel() for p in params)):
+        raise ValueError(f"progress: {progress.theta.size} parameters, {settings.subspace}: {size}")
     history, start_theta = list(progress.history), progress.start_theta
     theta, first, second = progress.theta, progress.first, progress.second
     best_mean, best_theta = progress.best_mean, progress.best_theta
-    done, seconds = len(history) - 1, history[-1].get("seconds", 0.0)
-    rng = np.random.default_rng(seed)
-    for _ in range(done):  # the directions the iterations done drew
-        rng.standard_normal((settings.pairs, theta.size))
-    if workers > 1:
-        pool = ProcessPoolExecutor(workers, multiprocessing.get_context("spawn"),
-                                   initializer=_init_worker, initargs=(actor, settings.subspace))
-        score = partial(pool.map, _score)
-    else:
-        pool, score = nullcontext(), partial(map, _Scorer(actor, settings.subspace))
+    done, seconds, rng = len(history) - 1, history[-1].get("seconds", 0.0), np.random.default_rng(seed)
+    rng.standard_normal((done, settings.pairs, theta.size))  # the directions of the iterations done
+    pool, score = _scoring(actor, settings.subspace, workers)
     with pool:
         try:
             for iteration in range(done + 1, settings.iterations + 1):
@@ -256,21 +279,12 @@ def evolve(actor: nn.Module, configs: Sequence[SwarmConfig],
                 directions = rng.standard_normal((settings.pairs, theta.size))
                 offset = EVOLUTION_SEED_BASE + 1000 * seed + settings.scenarios * (iteration - 1)
                 seeds = [offset + k for k in range(settings.scenarios)]
-                bounds = np.concatenate([scenario_bounds(config, seeds) for config in configs])
-                vectors = [v.astype(np.float32) for v in [theta] + [
-                    theta + sign * settings.sigma * d for d in directions for sign in (1, -1)]]
-                jobs = [(vector, config, seeds) for vector in vectors for config in configs]
-                utility = np.array(list(score(jobs))).reshape(len(vectors), -1)
-                fitness = (utility / bounds).mean(-1)  # NATU
+                fitness = _fitness(score, theta, directions, settings.sigma, configs, seeds)
                 base, paired = fitness[0], fitness[1:].reshape(settings.pairs, 2)
-                gradient = rank_gradient(paired, directions, settings.sigma)
-                first = 0.9 * first + 0.1 * gradient
-                second = 0.999 * second + 0.001 * gradient**2
-                theta = theta + settings.learning_rate * (first / (1 - 0.9**iteration)) / (
-                    np.sqrt(second / (1 - 0.999**iteration)) + 1e-8)
+                theta, first, second = _adam(theta, first, second, rank_gradient(
+                    paired, directions, settings.sigma), settings.learning_rate, iteration)
                 seconds += time.perf_counter() - clock
-                row = {"iteration": iteration, "base": float(base),
-                       "perturbed": float(paired.mean()),
+                row = {"iteration": iteration, "base": float(base), "perturbed": float(paired.mean()),
                        "step": float(np.linalg.norm(theta - start_theta)), "seconds": seconds}
                 if validation and (iteration % settings.validate_every == 0
                                    or iteration == settings.iterations):
@@ -284,11 +298,10 @@ def evolve(actor: nn.Module, configs: Sequence[SwarmConfig],
                 if on_iteration is not None:
                     on_iteration(row)
                 if verbose:
-                    print({k: round(v, 4) if isinstance(v, float) else v for k, v in row.items()},
-                          flush=True)
+                    print({k: round(v, 4) if isinstance(v, float) else v for k, v in row.items()}, flush=True)
         except KeyboardInterrupt:
-            if workers > 1:
-                pool.shutdown(wait=True, cancel_futures=True)  # the jobs running finish
+            if workers > 1:  # cancel the jobs not started; the running ones finish
+                pool.shutdown(wait=True, cancel_futures=True)
             put(progress.best_theta if validation else progress.theta)
             raise EvolutionInterrupted(progress) from None
     put(best_theta if validation else theta)
