@@ -1,6 +1,7 @@
-"""Evolution strategies on the swarm's return (sb3_swarm.imitation.evolution): it lifts a
-degraded student, moves only its subspace, keeps the best validated parameters, gives the same
-actor with one process or two, and refuses bad settings by name."""
+"""Evolution strategies on the swarm's return (sb3_swarm.imitation.evolution): its lockstep
+episodes score as single ones, it lifts a degraded student, moves only its subspace, keeps the
+best validated parameters, gives the same actor with one process or two, resumes after Ctrl-C to
+the same end, and refuses bad settings by name."""
 
 import dataclasses
 
