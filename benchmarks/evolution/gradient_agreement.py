@@ -1,6 +1,7 @@
 """How much of one ES iteration's step is signal: the cosine between the gradient estimates of
 the same 16 antithetic directions (sigma 0.03, the affine subspace, centred ranks:
-sb3_swarm.imitation.evolution.rank_gradient, as in evolve) on two disjoint sets of training
+perturbed_fitness and rank_gradient of
+sb3_swarm.imitation.evolution, as in evolve) on two disjoint sets of training
 scenarios (8 at N30-M5 and 8 at N60-M10 each, seeds 70000+), and the correlation of the 16 pair
 differences; benchmarks/RESULTS.md "Session 18".
 
@@ -13,8 +14,7 @@ import numpy as np
 import torch as th
 
 from sb3_swarm import LIA_MADDPG
-from sb3_swarm.evaluation.evaluate import scenario_bounds
-from sb3_swarm.imitation.evolution import rank_gradient, subspace_parameters, swarm_utilities
+from sb3_swarm.imitation.evolution import perturbed_fitness, rank_gradient, scoring, subspace_parameters
 from sb3_swarm.imitation.model_actor import swarm_actor
 from sb3_swarm.storage.metadata import preset_configs
 
@@ -30,17 +30,11 @@ def main() -> None:
     params = subspace_parameters(actor, "affine")
     theta = th.nn.utils.parameters_to_vector(params).detach().double().numpy()
     directions = np.random.default_rng(100 + seed).standard_normal((16, theta.size))
-    vectors = [theta + sign * SIGMA * d for d in directions for sign in (1, -1)]
+    _, score = scoring(actor, "affine")
     gradients, differences = [], []
     for first in (70000 + 100 * seed, 70050 + 100 * seed):
         seeds = list(range(first, first + 8))
-        bounds = np.concatenate([scenario_bounds(config, seeds) for config in configs])
-        fitness = np.empty(len(vectors))
-        for k, vector in enumerate(vectors):
-            th.nn.utils.vector_to_parameters(th.as_tensor(vector, dtype=th.float32), params)
-            utility = np.concatenate([swarm_utilities(actor, config, seeds) for config in configs])
-            fitness[k] = np.mean(utility / bounds)
-        paired = fitness.reshape(16, 2)
+        paired = perturbed_fitness(score, theta, directions, SIGMA, configs, seeds)[1:].reshape(16, 2)
         gradients.append(rank_gradient(paired, directions, SIGMA))
         differences.append(paired[:, 0] - paired[:, 1])
     a, b = gradients

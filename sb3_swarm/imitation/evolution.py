@@ -173,8 +173,9 @@ class EvolutionInterrupted(KeyboardInterrupt):
         self.progress = progress
 
 
-def _scoring(actor: nn.Module, subspace: str, workers: int):
-    """``(pool, score)``: a context for the pool (or none) and a map of jobs to utilities."""
+def scoring(actor: nn.Module, subspace: str, workers: int = 1):
+    """``(pool, score)`` for :func:`perturbed_fitness`: a context for the pool of ``workers``
+    processes (or none) and a map of jobs to utilities, each on its own copy of ``actor``."""
     if workers == 1:
         return nullcontext(), partial(map, _Scorer(actor, subspace))
     pool = ProcessPoolExecutor(workers, multiprocessing.get_context("spawn"),
@@ -182,7 +183,7 @@ def _scoring(actor: nn.Module, subspace: str, workers: int):
     return pool, partial(pool.map, _score)
 
 
-def _fitness(score: Callable, theta: np.ndarray, directions: np.ndarray, sigma: float,
+def perturbed_fitness(score: Callable, theta: np.ndarray, directions: np.ndarray, sigma: float,
              configs: Sequence[SwarmConfig], seeds: list[int]) -> np.ndarray:
     """NATU on ``seeds`` at every config of ``theta`` (first), then of ``theta`` moved by
     ``+sigma`` and ``-sigma`` along each direction."""
@@ -271,7 +272,7 @@ def evolve(actor: nn.Module, configs: Sequence[SwarmConfig],
     best_mean, best_theta = progress.best_mean, progress.best_theta
     done, seconds, rng = len(history) - 1, history[-1].get("seconds", 0.0), np.random.default_rng(seed)
     rng.standard_normal((done, settings.pairs, theta.size))  # the directions of the iterations done
-    pool, score = _scoring(actor, settings.subspace, workers)
+    pool, score = scoring(actor, settings.subspace, workers)
     with pool:
         try:
             for iteration in range(done + 1, settings.iterations + 1):
@@ -279,7 +280,7 @@ def evolve(actor: nn.Module, configs: Sequence[SwarmConfig],
                 directions = rng.standard_normal((settings.pairs, theta.size))
                 offset = EVOLUTION_SEED_BASE + 1000 * seed + settings.scenarios * (iteration - 1)
                 seeds = [offset + k for k in range(settings.scenarios)]
-                fitness = _fitness(score, theta, directions, settings.sigma, configs, seeds)
+                fitness = perturbed_fitness(score, theta, directions, settings.sigma, configs, seeds)
                 base, paired = fitness[0], fitness[1:].reshape(settings.pairs, 2)
                 theta, first, second = _adam(theta, first, second, rank_gradient(
                     paired, directions, settings.sigma), settings.learning_rate, iteration)
@@ -302,9 +303,9 @@ def evolve(actor: nn.Module, configs: Sequence[SwarmConfig],
         except KeyboardInterrupt:
             if workers > 1:  # cancel the jobs not started; the running ones finish
                 pool.shutdown(wait=True, cancel_futures=True)
-            put(progress.best_theta if validation else progress.theta)
             raise EvolutionInterrupted(progress) from None
-    put(best_theta if validation else theta)
+        finally:  # the last whole iteration's best (or last) parameters
+            put(progress.best_theta if validation else progress.theta)
     return history
 
 
