@@ -1,5 +1,5 @@
 """Evolution strategies on the swarm's return (sb3_swarm.imitation.evolution): its lockstep
-episodes score as single ones, it lifts a degraded student, moves only its subspace, keeps the
+episodes score as single ones (a comm actor's too), it lifts a degraded student, moves only its subspace, keeps the
 best validated parameters, gives the same actor with one process or two, resumes after Ctrl-C to
 the same end, and refuses bad settings by name."""
 
@@ -27,6 +27,7 @@ from sb3_swarm.storage.metadata import preset_configs
 from sb3_swarm.storage.runs import IMITATION_MODEL
 
 STUDENT = "policies/seeds/lia_maddpg-imitation-N60-M10.zip"
+COMM = "policies/lia_maddpg-comm-N60-M10.zip"  # bid lists: needs whole swarms
 
 
 def small_world(model):
@@ -61,6 +62,26 @@ def test_episodes_in_lockstep_score_as_one_at_a_time():
     lockstep = swarm_utilities(actor, config, seeds)
     assert len(set(alone)) == len(seeds)  # the episodes differ, so a mix-up would show
     np.testing.assert_array_equal(lockstep, alone)
+
+
+def test_a_comm_actor_scores_in_lockstep_as_alone_and_evolves_its_subspace():
+    """A comm actor exchanges messages within each episode's swarm, never across the lockstep
+    batch: its lockstep utilities are those of each episode alone; evolve moves its subspace."""
+    model = LIA_MADDPG.load(COMM)
+    actor, config, seeds = model.policy.actor, small_world(model), [3, 4, 5]
+    alone = []
+    for seed in seeds:
+        world = SwarmWorld(config)
+        world.reset(seed)
+        while not world.done:
+            world.step(student_choices(actor, world, world.observe()))
+        alone.append(world.utility().sum())
+    assert len(set(alone)) == len(seeds)
+    np.testing.assert_array_equal(swarm_utilities(actor, config, seeds), alone)
+    before = {name: p.detach().clone() for name, p in actor.named_parameters()}
+    evolve(actor, [config], EvolutionConfig(iterations=1, pairs=2, scenarios=2))
+    moved = {name for name, p in actor.named_parameters() if not th.equal(p, before[name])}
+    assert moved and all(name.startswith(SUBSPACES["affine"]) for name in moved)
 
 
 def test_evolution_lifts_a_student_whose_output_layer_was_muted():

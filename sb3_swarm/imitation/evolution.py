@@ -99,15 +99,16 @@ def rank_gradient(paired: np.ndarray, directions: np.ndarray, sigma: float) -> n
 def swarm_utilities(actor: nn.Module, config: SwarmConfig, seeds: Sequence[int]) -> np.ndarray:
     """(len(seeds),) the swarm's utility in one episode per seed, every free robot taking the
     actor's argmax (only the free robots are scored). The episodes run in lockstep, one actor
-    call a step for the free robots of all of them (the actor scores each robot on its own)."""
+    call a step on the (episodes, robots, obs) batch of all of them: a message-free actor scores
+    each robot on its own, a ``comm`` actor exchanges messages within each episode's swarm."""
     worlds = [SwarmWorld(config) for _ in seeds]
     for world, seed in zip(worlds, seeds):
         world.reset(seed)
     while running := [world for world in worlds if not world.done]:
         free = [~world.robot_bound for world in running]
-        obs = np.concatenate([world.observe() for world in running])
+        obs = np.stack([world.observe() for world in running])
         with th.no_grad():
-            best = actor.logits(th.as_tensor(obs), where=th.as_tensor(np.concatenate(free)))
+            best = actor.logits(th.as_tensor(obs), where=th.as_tensor(np.stack(free)))
         parts = np.split(best.argmax(-1).numpy(), np.cumsum([mask.sum() for mask in free])[:-1])
         for world, mask, part in zip(running, free, parts):
             choices = world.robot_target.copy()
@@ -219,7 +220,7 @@ def evolve(actor: nn.Module, configs: Sequence[SwarmConfig],
     Parameters
     ----------
     actor
-        A message-free swarm actor with the ``subspace``'s parameters (a set actor).
+        A swarm actor with the ``subspace``'s parameters (a ``set`` or ``comm`` actor).
     configs
         Worlds whose episodes are the fitness (every config, ``scenarios`` seeds each).
     settings
@@ -247,8 +248,6 @@ def evolve(actor: nn.Module, configs: Sequence[SwarmConfig],
     settings = settings or EvolutionConfig()
     if not configs:
         raise ValueError("evolve needs at least one config to score in")
-    if getattr(actor, "needs_whole_swarm", False):
-        raise ValueError("evolve takes a message-free actor (needs_whole_swarm=False)")
     if not 0 <= seed < 30:
         raise ValueError(f"seed={seed!r}: must be in [0, 30) (training seeds stay below 90000)")
     params = subspace_parameters(actor, settings.subspace)
