@@ -1,7 +1,7 @@
 """Evolution strategies on the swarm's return (sb3_swarm.imitation.evolution): its lockstep
-episodes score as single ones (a comm actor's too), it lifts a degraded student, moves only its subspace, keeps the
-best validated parameters, gives the same actor with one process or two, resumes after Ctrl-C to
-the same end, and refuses bad settings by name."""
+episodes score as single ones (a comm actor's too), it lifts a degraded student, moves only its
+subspace, keeps the best validated parameters, gives the same actor with one process or two,
+resumes after Ctrl-C to the same end, and refuses bad settings by name."""
 
 import dataclasses
 
