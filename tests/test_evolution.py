@@ -48,10 +48,8 @@ def without_seconds(history):
     return [{**row, "seconds": 0} for row in history]
 
 
-def test_episodes_in_lockstep_score_as_one_at_a_time():
-    """The lockstep episodes of swarm_utilities each score what the student earns alone."""
-    model = LIA_MADDPG.load(STUDENT)
-    actor, config, seeds = model.policy.actor, small_world(model), [3, 4, 5, 6]
+def utilities_one_at_a_time(actor, config, seeds):
+    """The swarm's utility in each episode, driven alone (one world at a time)."""
     alone = []
     for seed in seeds:
         world = SwarmWorld(config)
@@ -59,6 +57,14 @@ def test_episodes_in_lockstep_score_as_one_at_a_time():
         while not world.done:
             world.step(student_choices(actor, world, world.observe()))
         alone.append(world.utility().sum())
+    return alone
+
+
+def test_episodes_in_lockstep_score_as_one_at_a_time():
+    """The lockstep episodes of swarm_utilities each score what the student earns alone."""
+    model = LIA_MADDPG.load(STUDENT)
+    actor, config, seeds = model.policy.actor, small_world(model), [3, 4, 5, 6]
+    alone = utilities_one_at_a_time(actor, config, seeds)
     lockstep = swarm_utilities(actor, config, seeds)
     assert len(set(alone)) == len(seeds)  # the episodes differ, so a mix-up would show
     np.testing.assert_array_equal(lockstep, alone)
@@ -69,13 +75,7 @@ def test_a_comm_actor_scores_in_lockstep_as_alone_and_evolves_its_subspace():
     batch: its lockstep utilities are those of each episode alone; evolve moves its subspace."""
     model = LIA_MADDPG.load(COMM)
     actor, config, seeds = model.policy.actor, small_world(model), [3, 4, 5]
-    alone = []
-    for seed in seeds:
-        world = SwarmWorld(config)
-        world.reset(seed)
-        while not world.done:
-            world.step(student_choices(actor, world, world.observe()))
-        alone.append(world.utility().sum())
+    alone = utilities_one_at_a_time(actor, config, seeds)
     assert len(set(alone)) == len(seeds)
     np.testing.assert_array_equal(swarm_utilities(actor, config, seeds), alone)
     before = {name: p.detach().clone() for name, p in actor.named_parameters()}
