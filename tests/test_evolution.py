@@ -71,8 +71,8 @@ def test_episodes_in_lockstep_score_as_one_at_a_time():
 
 
 def test_a_comm_actor_scores_in_lockstep_as_alone_and_evolves_its_subspace():
-    """A comm actor exchanges messages within each episode's swarm, never across the lockstep
-    batch: its lockstep utilities are those of each episode alone; evolve moves its subspace."""
+    """A comm actor's lockstep episodes (an (episodes, robots, obs) batch, its messages within
+    each swarm) each score what it earns alone, and evolve moves only its subspace."""
     model = LIA_MADDPG.load(COMM)
     actor, config, seeds = model.policy.actor, small_world(model), [3, 4, 5]
     alone = utilities_one_at_a_time(actor, config, seeds)
