@@ -13,9 +13,7 @@ import numpy as np
 import torch as th
 
 from sb3_swarm import LIA_MADDPG
-from sb3_swarm.evaluation import VALIDATION_FIRST_SEED
-from sb3_swarm.evaluation.evaluate import scenario_bounds
-from sb3_swarm.imitation.evolution import swarm_utilities
+from sb3_swarm.imitation.dagger import validate
 from sb3_swarm.storage.metadata import preset_configs
 
 
@@ -34,14 +32,12 @@ def feature_groups(view) -> dict[str, list[int]]:
 def main() -> None:
     th.set_num_threads(1)
     model = LIA_MADDPG.load(sys.argv[1])
-    actor, seeds = model.policy.actor, list(range(VALIDATION_FIRST_SEED, VALIDATION_FIRST_SEED + 30))
-    configs = preset_configs(model.swarm_metadata, ["N30-M5", "N60-M10"])
-    bounds = [scenario_bounds(config, seeds) for config in configs]
+    actor, configs = model.policy.actor, preset_configs(model.swarm_metadata, ["N30-M5", "N60-M10"])
     weight, columns = actor.net.inp.weight.detach().clone(), feature_groups(actor.view)
     groups = sys.argv[2].split(",") if len(sys.argv) > 2 else list(columns)
 
     def validation() -> list[float]:
-        return [float((swarm_utilities(actor, c, seeds) / b).mean()) for c, b in zip(configs, bounds)]
+        return list(validate(actor, configs, 30, baseline=None).values())
 
     print("| input feature | x | N30-M5 | N60-M10 | mean |\n|---|---|---|---|---|")
     natu = validation()

@@ -12,9 +12,8 @@ import numpy as np
 import torch as th
 
 from sb3_swarm import LIA_MADDPG
-from sb3_swarm.evaluation import VALIDATION_FIRST_SEED
-from sb3_swarm.evaluation.evaluate import scenario_bounds
-from sb3_swarm.imitation.evolution import subspace_parameters, swarm_utilities
+from sb3_swarm.imitation.dagger import validate
+from sb3_swarm.imitation.evolution import subspace_parameters
 from sb3_swarm.storage.metadata import preset_configs
 
 
@@ -24,16 +23,13 @@ def main() -> None:
     params = subspace_parameters(start.policy.actor, "affine")
     origin, end = (th.nn.utils.parameters_to_vector(subspace_parameters(m.policy.actor, "affine"))
                    .detach().double().numpy() for m in (start, evolved))
-    seeds = list(range(VALIDATION_FIRST_SEED, VALIDATION_FIRST_SEED + 30))
     configs = preset_configs(start.swarm_metadata, ["N30-M5", "N60-M10"])
-    bounds = [scenario_bounds(config, seeds) for config in configs]
     print(f"step norm {np.linalg.norm(end - origin):.3f}")
     print("| alpha | N30-M5 | N60-M10 | mean |\n|---|---|---|---|")
     for alpha in (float(a) for a in sys.argv[3].split(",")):
         vector = th.as_tensor(origin + alpha * (end - origin), dtype=th.float32)
         th.nn.utils.vector_to_parameters(vector, params)
-        natu = [float((swarm_utilities(start.policy.actor, c, seeds) / b).mean())
-                for c, b in zip(configs, bounds)]
+        natu = list(validate(start.policy.actor, configs, 30, baseline=None).values())
         print(f"| {alpha} | {natu[0]:.4f} | {natu[1]:.4f} | {np.mean(natu):.4f} |", flush=True)
 
 

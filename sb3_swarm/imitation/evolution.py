@@ -105,15 +105,13 @@ def swarm_utilities(actor: nn.Module, config: SwarmConfig, seeds: Sequence[int])
     for world, seed in zip(worlds, seeds):
         world.reset(seed)
     while running := [world for world in worlds if not world.done]:
-        free = [~world.robot_bound for world in running]
+        choices = np.stack([world.robot_target for world in running])  # bound robots keep theirs
+        free = ~np.stack([world.robot_bound for world in running])
         obs = np.stack([world.observe() for world in running])
         with th.no_grad():
-            best = actor.logits(th.as_tensor(obs), where=th.as_tensor(np.stack(free)))
-        parts = np.split(best.argmax(-1).numpy(), np.cumsum([mask.sum() for mask in free])[:-1])
-        for world, mask, part in zip(running, free, parts):
-            choices = world.robot_target.copy()
-            choices[mask] = part
-            world.step(choices)
+            choices[free] = actor.logits(th.as_tensor(obs), where=th.as_tensor(free)).argmax(-1).numpy()
+        for world, world_choices in zip(running, choices):
+            world.step(world_choices)
     return np.array([world.utility().sum() for world in worlds], dtype=float)
 
 
