@@ -5,7 +5,7 @@ distance moved, the validation NATU every --validate-every iterations); benchmar
 "Session 17: evolution strategies".
 
 python benchmarks/es_subspace.py ZIP OUT [--subspace affine --iterations 40 --pairs 16
-    --scenarios 8 --sigma 0.03 --lr 0.005 --scales N30-M5 N60-M10 --validation-scales ...
+    --scenarios 8 [8 ...] --sigma 0.03 --lr 0.005 --scales N30-M5 N60-M10 --validation-scales ...
     --seed 0 --workers 1]
 python benchmarks/es_subspace.py ZIP OUT --subspace affine --export THETA.npy
     (OUT.zip: ZIP with a parameter vector saved by an earlier version of this script)
@@ -29,7 +29,8 @@ def main() -> None:
     p.add_argument("--subspace", choices=sorted(SUBSPACES), default="affine")
     p.add_argument("--iterations", type=int, default=40)
     p.add_argument("--pairs", type=int, default=16)
-    p.add_argument("--scenarios", type=int, default=8, help="training scenarios per scale")
+    p.add_argument("--scenarios", type=int, nargs="+", default=[8],
+                   help="training scenarios per scale: one count, or one per --scales")
     p.add_argument("--sigma", type=float, default=0.03)
     p.add_argument("--lr", type=float, default=0.005)
     p.add_argument("--scales", nargs="+", default=["N30-M5", "N60-M10"])
@@ -48,7 +49,8 @@ def main() -> None:
         return
     history = evolve_model(model, scales=a.scales, seed=a.seed, verbose=1,
                            validation_scales=a.validation_scales or a.scales, workers=a.workers,
-                           subspace=a.subspace, iterations=a.iterations, pairs=a.pairs, scenarios=a.scenarios,
+                           subspace=a.subspace, iterations=a.iterations, pairs=a.pairs,
+                           scenarios=a.scenarios[0] if len(a.scenarios) == 1 else a.scenarios,
                            sigma=a.sigma, learning_rate=a.lr, validate_every=a.validate_every)
     atomic_save_model(model, f"{a.out}.zip")
     atomic_write_text(f"{a.out}.json", json.dumps({"args": vars(a), "history": history}, indent=1))

@@ -3,6 +3,7 @@ episodes score as single ones (a comm actor's too), it lifts a degraded student,
 subspace, keeps the best validated parameters, gives the same actor with one process or two,
 resumes after Ctrl-C to the same end, and refuses bad settings by name."""
 
+import copy
 import dataclasses
 
 import numpy as np
@@ -219,9 +220,40 @@ def test_zoo_yaml_evolution_interrupted_resumes_where_it_stopped(tmp_path, capsy
                                                reference.policy.actor.parameters()))
 
 
+def test_each_config_gets_its_own_number_of_scenarios_and_counts_alike(monkeypatch):
+    """``scenarios=[2, 1]``: every iteration scores 2 new seeds at the first config and 1 at the
+    second, and the fitness is the mean of the two configs' mean NATU (not of the 3 scenarios)."""
+    from sb3_swarm.evaluation.evaluate import scenario_bounds
+    from sb3_swarm.imitation import evolution
+
+    model, small = muted_student()
+    configs = [small, dataclasses.replace(small, n_robots=8)]
+    calls = []
+
+    def recorded(score, theta, directions, sigma, configs, seeds):
+        fitness = perturbed_fitness(score, theta, directions, sigma, configs, seeds)
+        calls.append((seeds, fitness[0]))
+        return fitness
+
+    perturbed_fitness = evolution.perturbed_fitness
+    monkeypatch.setattr(evolution, "perturbed_fitness", recorded)
+    actor = model.policy.actor
+    start = copy.deepcopy(actor)
+    evolve(actor, configs, EvolutionConfig(iterations=2, pairs=1, scenarios=[2, 1]))
+    assert [[len(s) for s in seeds] for seeds, _ in calls] == [[2, 1], [2, 1]]
+    first, second = calls[0][0], calls[1][0]
+    assert not set(first[0]) & set(second[0]) and first[1] != second[1]
+    natu = [np.mean(swarm_utilities(start, config, seeds) / scenario_bounds(config, seeds))
+            for config, seeds in zip(configs, first)]
+    assert calls[0][1] == pytest.approx(np.mean(natu))
+    with pytest.raises(ValueError, match="scenarios"):
+        evolve(actor, configs, EvolutionConfig(iterations=1, pairs=1, scenarios=[2]))
+
+
 @pytest.mark.parametrize("field, value", [("iterations", 0), ("pairs", 1.5), ("sigma", 0.0),
                                           ("learning_rate", -1.0), ("subspace", "all"),
-                                          ("scenarios", True)])
+                                          ("scenarios", True), ("scenarios", [8, 0]),
+                                          ("scenarios", [])])
 def test_bad_evolution_settings_name_the_field(field, value):
     with pytest.raises(ValueError, match=field):
         EvolutionConfig(**{field: value})
@@ -232,7 +264,8 @@ def test_bad_evolution_settings_name_the_field(field, value):
 @pytest.mark.parametrize("settings, match", [
     ({"scales": "N60-M10"}, "evolution.scales"), ({"workers": 0}, "evolution.workers"),
     ({"validation_scales": []}, "evolution.validation_scales"), ({"rounds": 3}, "rounds"),
-    ({"iterations": 200, "scenarios": 8}, "at most 1000")])
+    ({"iterations": 200, "scenarios": 8}, "at most 1000"),
+    ({"scales": ["N30-M5", "N60-M10"], "scenarios": [16, 8, 8]}, "one count per config")])
 def test_bad_evolution_recipes_name_the_key(settings, match):
     with pytest.raises(ValueError, match=match):
         check_evolution_settings(settings)

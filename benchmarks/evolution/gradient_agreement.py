@@ -1,14 +1,16 @@
 """How much of one ES iteration's step is signal: the cosine between the gradient estimates of
 the same 16 antithetic directions (sigma 0.03, the affine subspace, centred ranks:
-perturbed_fitness and rank_gradient of
-sb3_swarm.imitation.evolution, as in evolve) on two disjoint sets of training
-scenarios (8 at N30-M5 and 8 at N60-M10 each, seeds 70000+), and the correlation of the 16 pair
-differences; benchmarks/RESULTS.md "Session 18".
+perturbed_fitness and rank_gradient of sb3_swarm.imitation.evolution, as in evolve) on two
+disjoint sets of training scenarios (``--scenarios`` at each of ``--scales`` per set, seeds
+70000 + 100 x SEED and 70050 + 100 x SEED on), and the correlation of the 16 pair differences;
+benchmarks/RESULTS.md "Session 18" (both scales, 8 scenarios) and "Session 21" (one scale at a
+time).
 
-python benchmarks/evolution/gradient_agreement.py ZIP [SEED]
+python benchmarks/evolution/gradient_agreement.py ZIP [SEED] [--scales N30-M5 N60-M10]
+    [--scenarios 8] [--sigma 0.03]
 """
 
-import sys
+import argparse
 
 import numpy as np
 import torch as th
@@ -18,29 +20,41 @@ from sb3_swarm.imitation.evolution import perturbed_fitness, rank_gradient, scor
 from sb3_swarm.imitation.model_actor import swarm_actor
 from sb3_swarm.storage.metadata import preset_configs
 
-SIGMA = 0.03
+SET_SPACING = 50  # the second scenario set starts this many seeds after the first
 
 
 def main() -> None:
-    zip_path, seed = sys.argv[1], int(sys.argv[2]) if len(sys.argv) > 2 else 0
+    p = argparse.ArgumentParser()
+    p.add_argument("zip")
+    p.add_argument("seed", type=int, nargs="?", default=0)
+    p.add_argument("--scales", nargs="+", default=["N30-M5", "N60-M10"])
+    p.add_argument("--scenarios", type=int, default=8, help=f"per scale and set, at most {SET_SPACING}")
+    p.add_argument("--sigma", type=float, default=0.03)
+    a = p.parse_args()
+    if not 1 <= a.scenarios <= SET_SPACING:
+        p.error(f"--scenarios must be in [1, {SET_SPACING}] (the two sets stay disjoint)")
     th.set_num_threads(1)
-    model = LIA_MADDPG.load(zip_path)
+    model = LIA_MADDPG.load(a.zip)
     actor = swarm_actor(model, "evolve")
-    configs = preset_configs(model.swarm_metadata, ["N30-M5", "N60-M10"])
+    configs = preset_configs(model.swarm_metadata, a.scales)
     params = subspace_parameters(actor, "affine")
     theta = th.nn.utils.parameters_to_vector(params).detach().double().numpy()
-    directions = np.random.default_rng(100 + seed).standard_normal((16, theta.size))
+    directions = np.random.default_rng(100 + a.seed).standard_normal((16, theta.size))
     _, score = scoring(actor, "affine")
     gradients, differences = [], []
-    for first in (70000 + 100 * seed, 70050 + 100 * seed):
-        seeds = list(range(first, first + 8))
-        paired = perturbed_fitness(score, theta, directions, SIGMA, configs, seeds)[1:].reshape(16, 2)
-        gradients.append(rank_gradient(paired, directions, SIGMA))
+    for first in (70000 + 100 * a.seed, 70000 + 100 * a.seed + SET_SPACING):
+        seeds = [list(range(first, first + a.scenarios))] * len(configs)
+        fitness = perturbed_fitness(score, theta, directions, a.sigma, configs, seeds)
+        paired = fitness[1:].reshape(16, 2)
+        gradients.append(rank_gradient(paired, directions, a.sigma))
         differences.append(paired[:, 0] - paired[:, 1])
-    a, b = gradients
-    print(f"{zip_path}: gradient cosine between the two scenario sets "
-          f"{a @ b / np.linalg.norm(a) / np.linalg.norm(b):.3f}, correlation of the 16 pair "
-          f"differences {np.corrcoef(*differences)[0, 1]:.3f}")
+        print(f"seeds {first}+: base {fitness[0]:.4f}, perturbed {paired.mean():.4f}, "
+              f"|pair difference| {np.abs(differences[-1]).mean():.4f}", flush=True)
+    g1, g2 = gradients
+    cosine = g1 @ g2 / np.linalg.norm(g1) / np.linalg.norm(g2)
+    print(f"{a.zip} {' '.join(a.scales)}, {a.scenarios} scenarios per scale and set, sigma "
+          f"{a.sigma}: gradient cosine between the two sets {cosine:.3f}, "
+          f"correlation of the 16 pair differences {np.corrcoef(*differences)[0, 1]:.3f}")
 
 
 if __name__ == "__main__":

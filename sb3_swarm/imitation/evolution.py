@@ -48,34 +48,49 @@ class EvolutionConfig:
     """Budgets of :func:`evolve`.
 
     ``iterations`` updates, each scoring ``2 * pairs + 1`` actors on ``scenarios`` training
-    scenarios per config; ``sigma`` is the perturbations' standard deviation, ``learning_rate``
-    Adam's; ``subspace`` names the parameters that move (``SUBSPACES``); validation every
+    scenarios per config (one count for every config, or a list of one per config, in the
+    configs' order: a scale whose episodes carry less signal can have more of them);
+    ``sigma`` is the perturbations' standard deviation, ``learning_rate`` Adam's;
+    ``subspace`` names the parameters that move (``SUBSPACES``); validation every
     ``validate_every`` iterations and after the last keeps the best parameters.
     """
 
     iterations: int = 40
     pairs: int = 16
-    scenarios: int = 8
+    scenarios: int | list[int] = 8
     sigma: float = 0.03
     learning_rate: float = 0.005
     subspace: str = "affine"
     validate_every: int = 5
 
     def __post_init__(self) -> None:
-        for name in ("iterations", "pairs", "scenarios", "validate_every"):
+        for name in ("iterations", "pairs", "validate_every"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
                 raise ValueError(f"EvolutionConfig.{name}={value!r}: must be an integer >= 1")
+        counts = self.scenarios if isinstance(self.scenarios, (list, tuple)) else [self.scenarios]
+        if not counts or any(isinstance(n, bool) or not isinstance(n, int) or n < 1 for n in counts):
+            raise ValueError(f"EvolutionConfig.scenarios={self.scenarios!r}: must be an integer "
+                             ">= 1 or a list of them, one per config")
         for name in ("sigma", "learning_rate"):
             if not getattr(self, name) > 0:
                 raise ValueError(f"EvolutionConfig.{name}={getattr(self, name)!r}: must be > 0")
         if self.subspace not in SUBSPACES:
             raise ValueError(f"EvolutionConfig.subspace={self.subspace!r}: must be one of "
                              f"{sorted(SUBSPACES)}")
-        if self.iterations * self.scenarios > 1000:
+        if self.iterations * max(counts) > 1000:
             raise ValueError(f"EvolutionConfig: iterations x scenarios = "
-                             f"{self.iterations * self.scenarios} training seeds per config "
+                             f"{self.iterations * max(counts)} training seeds per config "
                              "and seed, at most 1000")
+
+    def scenario_counts(self, n_configs: int) -> list[int]:
+        """Training scenarios per iteration of each of ``n_configs`` configs."""
+        if not isinstance(self.scenarios, (list, tuple)):
+            return [self.scenarios] * n_configs
+        if len(self.scenarios) != n_configs:
+            raise ValueError(f"EvolutionConfig.scenarios={self.scenarios!r}: one count per "
+                             f"config, and there are {n_configs}")
+        return list(self.scenarios)
 
 
 def subspace_parameters(actor: nn.Module, subspace: str) -> list[nn.Parameter]:
@@ -183,17 +198,19 @@ def scoring(actor: nn.Module, subspace: str, workers: int = 1):
 
 
 def perturbed_fitness(score: Callable, theta: np.ndarray, directions: np.ndarray, sigma: float,
-             configs: Sequence[SwarmConfig], seeds: list[int]) -> np.ndarray:
-    """NATU on ``seeds`` at every config of ``theta`` (first), then of ``theta`` moved by
-    ``+sigma`` and ``-sigma`` along each direction."""
+             configs: Sequence[SwarmConfig], seeds: Sequence[Sequence[int]]) -> np.ndarray:
+    """Mean NATU of ``theta`` (first), then of ``theta`` moved by ``+sigma`` and ``-sigma`` along
+    each direction: on ``seeds[c]`` at ``configs[c]``, the configs weighed alike."""
     from sb3_swarm.evaluation.evaluate import scenario_bounds  # evaluation imports imitation
 
-    bounds = np.concatenate([scenario_bounds(config, seeds) for config in configs])
     vectors = [v.astype(np.float32) for v in [theta] + [
         theta + sign * sigma * d for d in directions for sign in (1, -1)]]
-    jobs = [(vector, config, seeds) for vector in vectors for config in configs]
-    utility = np.array(list(score(jobs))).reshape(len(vectors), -1)
-    return (utility / bounds).mean(-1)
+    jobs = [(vector, config, list(config_seeds)) for vector in vectors
+            for config, config_seeds in zip(configs, seeds)]
+    bounds = [scenario_bounds(config, list(config_seeds)) for config, config_seeds in zip(configs, seeds)]
+    utilities = iter(score(jobs))
+    return np.array([np.mean([(next(utilities) / bound).mean() for bound in bounds])
+                     for _ in vectors])
 
 
 def _adam(theta: np.ndarray, first: np.ndarray, second: np.ndarray, gradient: np.ndarray,
@@ -269,14 +286,15 @@ def evolve(actor: nn.Module, configs: Sequence[SwarmConfig],
     best_mean, best_theta = progress.best_mean, progress.best_theta
     done, seconds, rng = len(history) - 1, history[-1].get("seconds", 0.0), np.random.default_rng(seed)
     rng.standard_normal((done, settings.pairs, theta.size))  # the directions of the iterations done
+    counts = settings.scenario_counts(len(configs))
     pool, score = scoring(actor, settings.subspace, workers)
     with pool:
         try:
             for iteration in range(done + 1, settings.iterations + 1):
                 clock = time.perf_counter()
                 directions = rng.standard_normal((settings.pairs, theta.size))
-                offset = EVOLUTION_SEED_BASE + 1000 * seed + settings.scenarios * (iteration - 1)
-                seeds = [offset + k for k in range(settings.scenarios)]
+                seeds = [[EVOLUTION_SEED_BASE + 1000 * seed + n * (iteration - 1) + k for k in range(n)]
+                         for n in counts]
                 fitness = perturbed_fitness(score, theta, directions, settings.sigma, configs, seeds)
                 base, paired = fitness[0], fitness[1:].reshape(settings.pairs, 2)
                 theta, first, second = _adam(theta, first, second, rank_gradient(
@@ -326,7 +344,9 @@ def check_evolution_settings(settings: dict) -> None:
         value = settings.get(key, 1)
         if isinstance(value, bool) or not isinstance(value, int) or value < 1:
             raise ValueError(f"evolution.{key}={value!r}: must be an integer >= 1")
-    EvolutionConfig(**{k: v for k, v in settings.items() if k not in _MODEL_KEYS})
+    config = EvolutionConfig(**{k: v for k, v in settings.items() if k not in _MODEL_KEYS})
+    if settings.get("scales") is not None:
+        config.scenario_counts(len(settings["scales"]))
 
 
 def evolve_model(model, scales: Sequence[str] | None = None, seed: int = 0, verbose: int = 0,
