@@ -20,6 +20,7 @@ from sb3_swarm.imitation.evolution import perturbed_fitness, rank_gradient, scor
 from sb3_swarm.imitation.model_actor import swarm_actor
 from sb3_swarm.storage.metadata import preset_configs
 
+PAIRS = 16  # antithetic directions scored on both sets
 SET_SPACING = 50  # the second scenario set starts this many seeds after the first
 
 
@@ -39,13 +40,13 @@ def main() -> None:
     configs = preset_configs(model.swarm_metadata, a.scales)
     params = subspace_parameters(actor, "affine")
     theta = th.nn.utils.parameters_to_vector(params).detach().double().numpy()
-    directions = np.random.default_rng(100 + a.seed).standard_normal((16, theta.size))
+    directions = np.random.default_rng(100 + a.seed).standard_normal((PAIRS, theta.size))
     _, score = scoring(actor, "affine")
     gradients, differences = [], []
     for first in (70000 + 100 * a.seed, 70000 + 100 * a.seed + SET_SPACING):
         seeds = [list(range(first, first + a.scenarios))] * len(configs)
         fitness = perturbed_fitness(score, theta, directions, a.sigma, configs, seeds)
-        paired = fitness[1:].reshape(16, 2)
+        paired = fitness[1:].reshape(PAIRS, 2)
         gradients.append(rank_gradient(paired, directions, a.sigma))
         differences.append(paired[:, 0] - paired[:, 1])
         print(f"seeds {first}+: base {fitness[0]:.4f}, perturbed {paired.mean():.4f}, "
@@ -54,7 +55,7 @@ def main() -> None:
     cosine = g1 @ g2 / np.linalg.norm(g1) / np.linalg.norm(g2)
     print(f"{a.zip} {' '.join(a.scales)}, {a.scenarios} scenarios per scale and set, sigma "
           f"{a.sigma}: gradient cosine between the two sets {cosine:.3f}, "
-          f"correlation of the 16 pair differences {np.corrcoef(*differences)[0, 1]:.3f}")
+          f"correlation of the {PAIRS} pair differences {np.corrcoef(*differences)[0, 1]:.3f}")
 
 
 if __name__ == "__main__":
