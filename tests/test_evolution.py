@@ -85,6 +85,21 @@ def test_a_comm_actor_scores_in_lockstep_as_alone_and_evolves_its_subspace():
     assert moved and all(name.startswith(SUBSPACES["affine"]) for name in moved)
 
 
+def test_the_full_subspace_moves_every_weight_matrix_by_its_fan_in():
+    """One iteration in the full subspace moves every parameter; Adam's first step moves each
+    scaled coordinate by the learning rate, so a bias or layer norm by 0.01 and an entry of a
+    weight matrix outside the affine set by 0.01 / sqrt(fan_in)."""
+    model = LIA_MADDPG.load(STUDENT)
+    actor = model.policy.actor
+    before = {name: p.detach().clone() for name, p in actor.named_parameters()}
+    evolve(actor, [small_world(model)], EvolutionConfig(iterations=1, pairs=2, scenarios=2,
+                                                        learning_rate=0.01, subspace="full"))
+    for name, p in actor.named_parameters():
+        fan_in = 1 if p.dim() == 1 or name.startswith(SUBSPACES["affine"]) else p.shape[1]
+        moved = (p.detach() - before[name]).abs()
+        np.testing.assert_allclose(moved.numpy(), 0.01 / np.sqrt(fan_in), rtol=1e-3, err_msg=name)
+
+
 def test_evolution_lifts_a_student_whose_output_layer_was_muted():
     """Two iterations of 4 antithetic pairs on the output layer find the direction back: seeds
     0-5 lift validation NATU from -0.944 to -0.04 .. 0.20 (local_auction: 0.09); the test asks

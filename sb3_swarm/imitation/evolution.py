@@ -2,7 +2,8 @@
 
 A shared actor changes every robot's decision together, so what one change is worth can only
 be read from the whole swarm's return. :func:`evolve` perturbs a few of the actor's parameters
-(its output layer, or also its layer norms and biases: ``subspace``) along random directions,
+(its output layer, also its layer norms and biases, or all of them: ``subspace``; a weight
+matrix outside the affine set at ``1 / sqrt(fan_in)`` the scale) along random directions,
 drives whole episodes with each perturbed actor (argmax choices, no exploration) and moves the
 parameters along the directions whose swarm earned more (OpenAI-ES: antithetic pairs, centred
 ranks, Adam; Salimans et al. 2017). Every perturbation of an iteration is scored on the same
@@ -40,6 +41,7 @@ EVOLUTION_SEED_BASE = 60_000  # training scenarios: seeds 60_000 + ..., below va
 SUBSPACES = {
     "output": ("net.out.",),
     "affine": ("net.out.", "net.norms.", "net.inp.bias", "net.layers.0.bias"),
+    "full": ("",),  # every parameter of the actor
 }
 
 
@@ -100,6 +102,18 @@ def subspace_parameters(actor: nn.Module, subspace: str) -> list[nn.Parameter]:
         raise ValueError(f"subspace={subspace!r}: the actor has no parameter named "
                          f"{SUBSPACES[subspace]} (a set actor has them)")
     return params
+
+
+def perturbation_scales(actor: nn.Module, subspace: str) -> np.ndarray:
+    """Per-parameter scale of the subspace's perturbations and steps (in
+    :func:`subspace_parameters` order): 1 for the affine subspace's parameters and for every
+    vector, ``1 / sqrt(fan_in)`` for a weight matrix outside it, so that moving each of its
+    entries by ``sigma`` changes a unit's input about as much as moving a bias by ``sigma``."""
+    affine = SUBSPACES["affine"]
+    scales = [np.full(p.numel(), 1.0 if p.dim() == 1 or name.startswith(affine)
+                      else 1.0 / np.sqrt(p.shape[1]))
+              for name, p in actor.named_parameters() if name.startswith(SUBSPACES[subspace])]
+    return np.concatenate(scales)
 
 
 def rank_gradient(paired: np.ndarray, directions: np.ndarray, sigma: float) -> np.ndarray:
@@ -214,12 +228,14 @@ def perturbed_fitness(score: Callable, theta: np.ndarray, directions: np.ndarray
 
 
 def _adam(theta: np.ndarray, first: np.ndarray, second: np.ndarray, gradient: np.ndarray,
-          learning_rate: float, iteration: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """One Adam step up ``gradient``: the new parameters and moments."""
+          learning_rate: float, iteration: int,
+          scales: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """One Adam step up ``gradient`` (of the scaled coordinates ``theta / scales``): the new
+    parameters and moments."""
     first = 0.9 * first + 0.1 * gradient
     second = 0.999 * second + 0.001 * gradient**2
-    theta = theta + learning_rate * (first / (1 - 0.9**iteration)) / (
-        np.sqrt(second / (1 - 0.999**iteration)) + 1e-8)
+    theta = theta + scales * (learning_rate * (first / (1 - 0.9**iteration)) / (
+        np.sqrt(second / (1 - 0.999**iteration)) + 1e-8))
     return theta, first, second
 
 
@@ -287,6 +303,7 @@ def evolve(actor: nn.Module, configs: Sequence[SwarmConfig],
     done, seconds, rng = len(history) - 1, history[-1].get("seconds", 0.0), np.random.default_rng(seed)
     rng.standard_normal((done, settings.pairs, theta.size))  # the directions of the iterations done
     counts = settings.scenario_counts(len(configs))
+    scales = perturbation_scales(actor, settings.subspace)
     pool, score = scoring(actor, settings.subspace, workers)
     with pool:
         try:
@@ -295,10 +312,11 @@ def evolve(actor: nn.Module, configs: Sequence[SwarmConfig],
                 directions = rng.standard_normal((settings.pairs, theta.size))
                 seeds = [[EVOLUTION_SEED_BASE + 1000 * seed + n * (iteration - 1) + k for k in range(n)]
                          for n in counts]
-                fitness = perturbed_fitness(score, theta, directions, settings.sigma, configs, seeds)
+                fitness = perturbed_fitness(score, theta, directions * scales, settings.sigma,
+                                            configs, seeds)
                 base, paired = fitness[0], fitness[1:].reshape(settings.pairs, 2)
                 theta, first, second = _adam(theta, first, second, rank_gradient(
-                    paired, directions, settings.sigma), settings.learning_rate, iteration)
+                    paired, directions, settings.sigma), settings.learning_rate, iteration, scales)
                 seconds += time.perf_counter() - clock
                 row = {"iteration": iteration, "base": float(base), "perturbed": float(paired.mean()),
                        "step": float(np.linalg.norm(theta - start_theta)), "seconds": seconds}
