@@ -9,7 +9,10 @@ their pair differences over 2 sigma, an estimate of the norm of the fitness's gr
 subspace's (scaled) coordinates, which bounds how fast ES can climb there (Session 22).
 
 python benchmarks/evolution/gradient_agreement.py ZIP [SEED] [--scales N30-M5 N60-M10]
-    [--scenarios 8] [--sigma 0.03] [--subspace affine]
+    [--scenarios 8] [--sigma 0.03] [--subspace affine] [--save OUT.npz]
+
+--save keeps both sets' gradient estimates and pair differences: the same SEED gives the same
+directions at every scale, so two scales' files say whether their steps agree.
 """
 
 import argparse
@@ -41,6 +44,7 @@ def main() -> None:
     p.add_argument("--scenarios", type=int, default=8, help=f"per scale and set, at most {SET_SPACING}")
     p.add_argument("--sigma", type=float, default=0.03)
     p.add_argument("--subspace", choices=sorted(SUBSPACES), default="affine")
+    p.add_argument("--save", help="OUT.npz: the two sets' gradients and pair differences")
     a = p.parse_args()
     if not 1 <= a.scenarios <= SET_SPACING:
         p.error(f"--scenarios must be in [1, {SET_SPACING}] (the two sets stay disjoint)")
@@ -63,6 +67,8 @@ def main() -> None:
         print(f"seeds {first}+: base {fitness[0]:.4f}, perturbed {paired.mean():.4f}, "
               f"|pair difference| {np.abs(differences[-1]).mean():.4f}", flush=True)
     g1, g2 = gradients
+    if a.save:
+        np.savez(a.save, gradients=np.array(gradients), differences=np.array(differences))
     cosine = g1 @ g2 / np.linalg.norm(g1) / np.linalg.norm(g2)
     slope = np.sqrt(max(float(np.mean(differences[0] * differences[1])), 0.0)) / (2 * a.sigma)
     print(f"{a.zip} {' '.join(a.scales)}, {a.scenarios} scenarios per scale and set, sigma "
