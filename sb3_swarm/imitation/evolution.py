@@ -312,8 +312,7 @@ def evolve(actor: nn.Module, configs: Sequence[SwarmConfig],
                 directions = rng.standard_normal((settings.pairs, theta.size))
                 seeds = [[EVOLUTION_SEED_BASE + 1000 * seed + n * (iteration - 1) + k for k in range(n)]
                          for n in counts]
-                fitness = perturbed_fitness(score, theta, directions * scales, settings.sigma,
-                                            configs, seeds)
+                fitness = perturbed_fitness(score, theta, directions * scales, settings.sigma, configs, seeds)
                 base, paired = fitness[0], fitness[1:].reshape(settings.pairs, 2)
                 theta, first, second = _adam(theta, first, second, rank_gradient(
                     paired, directions, settings.sigma), settings.learning_rate, iteration, scales)
