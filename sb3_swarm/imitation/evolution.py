@@ -95,13 +95,18 @@ class EvolutionConfig:
         return list(self.scenarios)
 
 
-def subspace_parameters(actor: nn.Module, subspace: str) -> list[nn.Parameter]:
-    """The actor's parameters that ``subspace`` moves (in ``named_parameters`` order)."""
-    params = [p for name, p in actor.named_parameters() if name.startswith(SUBSPACES[subspace])]
-    if not params:
+def _named_subspace(actor: nn.Module, subspace: str) -> list[tuple[str, nn.Parameter]]:
+    """``(name, parameter)`` of each parameter ``subspace`` moves, in ``named_parameters`` order."""
+    named = [(name, p) for name, p in actor.named_parameters() if name.startswith(SUBSPACES[subspace])]
+    if not named:
         raise ValueError(f"subspace={subspace!r}: the actor has no parameter named "
                          f"{SUBSPACES[subspace]} (a set actor has them)")
-    return params
+    return named
+
+
+def subspace_parameters(actor: nn.Module, subspace: str) -> list[nn.Parameter]:
+    """The actor's parameters that ``subspace`` moves (in ``named_parameters`` order)."""
+    return [p for _, p in _named_subspace(actor, subspace)]
 
 
 def perturbation_scales(actor: nn.Module, subspace: str) -> np.ndarray:
@@ -109,11 +114,10 @@ def perturbation_scales(actor: nn.Module, subspace: str) -> np.ndarray:
     :func:`subspace_parameters` order): 1 for the affine subspace's parameters and for every
     vector, ``1 / sqrt(fan_in)`` for a weight matrix outside it, so that moving each of its
     entries by ``sigma`` changes a unit's input about as much as moving a bias by ``sigma``."""
-    affine = SUBSPACES["affine"]
-    scales = [np.full(p.numel(), 1.0 if p.dim() == 1 or name.startswith(affine)
-                      else 1.0 / np.sqrt(p.shape[1]))
-              for name, p in actor.named_parameters() if name.startswith(SUBSPACES[subspace])]
-    return np.concatenate(scales)
+    return np.concatenate([
+        np.full(p.numel(), 1.0 if p.dim() == 1 or name.startswith(SUBSPACES["affine"])
+                else 1.0 / np.sqrt(p.shape[1]))
+        for name, p in _named_subspace(actor, subspace)])
 
 
 def rank_gradient(paired: np.ndarray, directions: np.ndarray, sigma: float) -> np.ndarray:
